@@ -1,0 +1,47 @@
+// The final BVH, the output of every builder.
+//
+// Layout: nodes in depth-first pre-order, node 0 the root, so a left child always sits right after its
+// parent. For node i:
+//   box[i]            its bounds;
+//   left[i], right[i] child node ids, -1 for a leaf;
+//   prim_start[i], prim_count[i]
+//                     for a leaf, the range [prim_start, prim_start + prim_count) of prim_ids; for an
+//                     internal node, the range covering its whole subtree and prim_count = 0.
+// prim_ids holds one triangle id per reference, leaves' ranges in left-to-right order. Without splitting
+// each triangle appears exactly once. The order is fixed by the tree alone (no atomic counter decides
+// it), so the same input and config give identical arrays at any thread count.
+// An empty mesh gives a BVH with no nodes.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "trbvh/config.hpp"
+#include "trbvh/core/aabb.hpp"
+
+namespace trbvh {
+
+struct Bvh {
+    std::vector<Aabb> box;
+    std::vector<std::int32_t> left, right;
+    std::vector<std::int32_t> prim_start, prim_count;
+    std::vector<std::int32_t> prim_ids;
+
+    SahParams sah{};
+    std::string builder;
+    std::size_t num_triangles = 0;
+    std::map<std::string, double> stage_ms;  ///< wall time of each stage, in build order
+
+    std::size_t num_nodes() const { return box.size(); }
+    bool is_leaf(std::int32_t node) const { return left[node] < 0; }
+    std::size_t num_leaves() const;
+    int depth() const;  ///< edges on the longest root-to-leaf path (0 for a single leaf or none)
+
+    /// Eq. 1 over this tree: Ci·ΣA(internal)/A(root) + Ct·ΣA(leaf)·N(leaf)/A(root), in double precision.
+    /// When the root has zero area every ratio is taken as 1.
+    double sah_cost() const;
+};
+
+}  // namespace trbvh

@@ -1,0 +1,32 @@
+// Build configuration: one plain struct with the paper's defaults (§6: n = 7, γ = 7, 3 rounds, γ doubled).
+#pragma once
+
+#include <string>
+
+#include "trbvh/core/sah.hpp"
+
+namespace trbvh {
+
+enum class Builder {
+    Lbvh,  ///< Karras 2012 hierarchy + Eq. 2 leaf collapse
+};
+
+struct BuildConfig {
+    Builder builder = Builder::Lbvh;
+    SahParams sah{};
+    int treelet_size = 7;     ///< n, leaves per treelet (§4), 3..8
+    int rounds = 3;           ///< optimization rounds (§4.6)
+    int gamma = 7;            ///< minimum subtree size of a treelet root in the first round (§4.6)
+    int gamma_growth = 2;     ///< γ is multiplied by this after each round (§4.6)
+    float split_budget = 0;   ///< β of §5: at most floor(β·m) extra references
+    float sbvh_alpha = 1e-5f; ///< SBVH's overlap threshold α
+    int threads = 0;          ///< CPU threads; 0 = all available
+
+    /// Throws std::invalid_argument on a parameter out of range.
+    void validate() const;
+};
+
+Builder parse_builder(const std::string& name);
+const char* builder_name(Builder b);
+
+}  // namespace trbvh

@@ -1,0 +1,36 @@
+// The surface area heuristic: Eq. 1 (cost of a final tree) and Eq. 2 (cost of a subtree that may still
+// be collapsed into a leaf), with the paper's constants Ci = 1.2, Cl = 0, Ct = 1 as defaults.
+#pragma once
+
+#include "trbvh/core/hd.hpp"
+
+namespace trbvh {
+
+struct SahParams {
+    float ci = 1.2f;  ///< cost of traversing an internal node
+    float ct = 1.0f;  ///< cost of one ray-triangle test
+};
+
+/// Eq. 2, leaf case: the whole subtree collapsed into one leaf of `count` references.
+TRBVH_HD float collapsed_cost(const SahParams& p, float area, int count) {
+    return (p.ct * area) * static_cast<float>(count);
+}
+
+/// Eq. 2, internal case: a node over two subtrees of costs c_left and c_right.
+TRBVH_HD float internal_cost(const SahParams& p, float area, float c_left, float c_right) {
+    return (p.ci * area + c_left) + c_right;
+}
+
+/// Eq. 2: C(n) = min(internal case, leaf case). Ties go to the leaf (fewer nodes, same cost).
+TRBVH_HD float subtree_cost(const SahParams& p, float area, int count, float c_left, float c_right) {
+    float leaf = collapsed_cost(p, area, count);
+    float inner = internal_cost(p, area, c_left, c_right);
+    return leaf <= inner ? leaf : inner;
+}
+
+/// Whether Eq. 2 picks the leaf case for an internal node.
+TRBVH_HD bool prefers_leaf(const SahParams& p, float area, int count, float c_left, float c_right) {
+    return collapsed_cost(p, area, count) <= internal_cost(p, area, c_left, c_right);
+}
+
+}  // namespace trbvh

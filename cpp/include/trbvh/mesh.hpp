@@ -1,0 +1,29 @@
+// Non-owning views of the caller's triangle mesh.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "trbvh/core/aabb.hpp"
+
+namespace trbvh {
+
+/// A triangle mesh: `vertices` is V×3 float32, row-major; `faces` is F×3 indices into it, row-major.
+/// Indices are read as uint32; int32 meshes pass the same memory with `signed_faces` set, so that
+/// validation can report a negative index as such.
+struct MeshView {
+    const float* vertices = nullptr;
+    std::size_t num_vertices = 0;
+    const std::uint32_t* faces = nullptr;
+    std::size_t num_faces = 0;
+    bool signed_faces = false;
+
+    Vec3 vertex(std::uint32_t v) const { return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]}; }
+    std::uint32_t index(std::size_t f, int k) const { return faces[3 * f + k]; }
+};
+
+/// Checks that every coordinate is finite and every index is in range. Throws std::invalid_argument
+/// naming the array and the first bad row.
+void validate_mesh(const MeshView& mesh);
+
+}  // namespace trbvh

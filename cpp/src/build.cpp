@@ -1,0 +1,36 @@
+// The CPU build pipeline (paper Fig. 3): references ─▶ intermediate tree by the chosen builder ─▶
+// leaf collapse (§3.1) ─▶ final BVH.
+#include "trbvh/build.hpp"
+
+#include "cpu/lbvh_builder.hpp"
+#include "cpu/leaf_collapse.hpp"
+#include "cpu/parallel.hpp"
+#include "cpu/triangle_references.hpp"
+
+namespace trbvh {
+
+Bvh build(const MeshView& mesh, const BuildConfig& config) {
+    config.validate();
+    validate_mesh(mesh);
+    const int threads = cpu::resolve_threads(config.threads);
+
+    Bvh out;
+    out.sah = config.sah;
+    out.builder = builder_name(config.builder);
+    out.num_triangles = mesh.num_faces;
+    cpu::StageTimer timer(out.stage_ms);
+
+    cpu::References refs = cpu::triangle_references(mesh, threads);
+    timer.lap("references");
+    cpu::BinaryTree tree;
+    switch (config.builder) {
+        case Builder::Lbvh:
+            cpu::build_lbvh_tree(refs, config, threads, tree, timer);
+            break;
+    }
+    cpu::leaf_collapse(tree, refs, config.sah, out, threads);
+    timer.lap("collapse");
+    return out;
+}
+
+}  // namespace trbvh

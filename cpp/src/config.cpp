@@ -1,0 +1,45 @@
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "trbvh/config.hpp"
+
+namespace trbvh {
+
+namespace {
+
+void require(bool ok, const std::string& message) {
+    if (!ok) throw std::invalid_argument(message);
+}
+
+}  // namespace
+
+void BuildConfig::validate() const {
+    require(std::isfinite(sah.ci) && sah.ci > 0, "ci must be a positive finite number");
+    require(std::isfinite(sah.ct) && sah.ct > 0, "ct must be a positive finite number");
+    require(treelet_size >= 3 && treelet_size <= 8,
+            "treelet_size must be between 3 and 8, got " + std::to_string(treelet_size));
+    require(rounds >= 0, "rounds must be >= 0, got " + std::to_string(rounds));
+    require(gamma >= treelet_size, "gamma must be >= treelet_size (" + std::to_string(treelet_size) + "), got " +
+                                       std::to_string(gamma));
+    require(gamma_growth >= 1, "gamma_growth must be >= 1, got " + std::to_string(gamma_growth));
+    require(std::isfinite(split_budget) && split_budget >= 0,
+            "split_budget must be a finite number >= 0, got " + std::to_string(split_budget));
+    require(std::isfinite(sbvh_alpha) && sbvh_alpha >= 0 && sbvh_alpha <= 1,
+            "sbvh_alpha must be in [0, 1], got " + std::to_string(sbvh_alpha));
+    require(threads >= 0, "threads must be >= 1 (or 0 for all), got " + std::to_string(threads));
+}
+
+Builder parse_builder(const std::string& name) {
+    if (name == "lbvh") return Builder::Lbvh;
+    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh)");
+}
+
+const char* builder_name(Builder b) {
+    switch (b) {
+        case Builder::Lbvh: return "lbvh";
+    }
+    return "?";
+}
+
+}  // namespace trbvh

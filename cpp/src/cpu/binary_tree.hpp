@@ -1,0 +1,44 @@
+// The intermediate BVH that every CPU builder produces and the leaf collapse consumes (§3.1): a full
+// binary tree with exactly one triangle reference per leaf.
+//
+// Node ids: internal nodes in [0, m-1) with the root at 0; leaf k at m-1+k, k in [0, m). For m = 1 the
+// root is the single leaf (id 0). Beside the topology each node carries its box, its half surface area
+// (kept in its own array, as §4.5 does for treelet formation), N(n) and C(n) of Eq. 2.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "trbvh/core/aabb.hpp"
+
+namespace trbvh::cpu {
+
+/// Triangle references: the boxes a builder partitions. Without splitting there is one per triangle;
+/// pre-splitting (§5) makes several boxes point at one triangle.
+struct References {
+    std::vector<Aabb> box;
+    std::vector<std::int32_t> prim;
+
+    std::size_t size() const { return box.size(); }
+};
+
+struct BinaryTree {
+    std::int32_t num_leaves = 0;
+    std::vector<std::int32_t> left, right;  ///< children of the internal nodes, size m-1
+    std::vector<std::int32_t> parent;       ///< size 2m-1; -1 at the root
+    std::vector<Aabb> box;                  ///< size 2m-1
+    std::vector<float> area;                ///< half surface area of box, size 2m-1
+    std::vector<std::int32_t> count;        ///< N(n): references in the subtree
+    std::vector<float> cost;                ///< C(n): Eq. 2
+    std::vector<std::int32_t> leaf_ref;     ///< reference of leaf k, size m
+
+    std::int32_t num_nodes() const { return num_leaves > 0 ? 2 * num_leaves - 1 : 0; }
+    std::int32_t num_internal() const { return num_leaves > 0 ? num_leaves - 1 : 0; }
+    bool is_leaf(std::int32_t node) const { return node >= num_internal(); }
+    std::int32_t leaf_node(std::int32_t k) const { return num_internal() + k; }
+
+    /// Sizes every array for m leaves.
+    void resize(std::int32_t m);
+};
+
+}  // namespace trbvh::cpu

@@ -1,0 +1,38 @@
+#include "cpu/morton_codes.hpp"
+
+#include <algorithm>
+
+#include "cpu/parallel.hpp"
+#include "trbvh/core/morton.hpp"
+
+namespace trbvh::cpu {
+
+Aabb centroid_bounds(const References& refs, int threads) {
+    const std::int64_t m = static_cast<std::int64_t>(refs.size());
+    std::vector<Aabb> partial(static_cast<std::size_t>(threads), Aabb::empty());
+#pragma omp parallel num_threads(threads)
+    {
+        Aabb local = Aabb::empty();
+#pragma omp for schedule(static) nowait
+        for (std::int64_t i = 0; i < m; ++i) local.grow(refs.box[i].centroid2());
+#ifdef _OPENMP
+        partial[static_cast<std::size_t>(omp_get_thread_num())] = local;
+#else
+        partial[0] = local;
+#endif
+    }
+    Aabb bounds = Aabb::empty();
+    for (const Aabb& b : partial) bounds.grow(b);
+    return bounds;
+}
+
+std::vector<std::uint64_t> morton_codes(const References& refs, const Aabb& bounds, int threads) {
+    const std::int64_t m = static_cast<std::int64_t>(refs.size());
+    std::vector<std::uint64_t> codes(static_cast<std::size_t>(m));
+    const MortonGrid grid = morton_grid(bounds);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int64_t i = 0; i < m; ++i) codes[i] = morton_code(grid, refs.box[i].centroid2());
+    return codes;
+}
+
+}  // namespace trbvh::cpu

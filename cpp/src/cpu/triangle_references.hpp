@@ -1,0 +1,11 @@
+// Stage 0: one reference (box + triangle id) per input triangle.
+#pragma once
+
+#include "cpu/binary_tree.hpp"
+#include "trbvh/mesh.hpp"
+
+namespace trbvh::cpu {
+
+References triangle_references(const MeshView& mesh, int threads);
+
+}  // namespace trbvh::cpu

@@ -1,0 +1,12 @@
+// Each bind_*.cpp registers one part of the library on the extension module.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace trbvh::python {
+
+void bind_build(pybind11::module_& m);
+void bind_core_math(pybind11::module_& m);
+void bind_build_info(pybind11::module_& m);
+
+}  // namespace trbvh::python

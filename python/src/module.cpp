@@ -1,0 +1,9 @@
+// The extension module trbvh._core: the C++ library behind the Python API in python/trbvh.
+#include "bindings.hpp"
+
+PYBIND11_MODULE(_core, m) {
+    m.doc() = "trbvh native core (C++/OpenMP, optional CUDA)";
+    trbvh::python::bind_build(m);
+    trbvh::python::bind_core_math(m);
+    trbvh::python::bind_build_info(m);
+}

@@ -1,0 +1,70 @@
+"""Checks of the caller's arrays: dtype (TypeError) and shape (ValueError), naming the array.
+
+Values are checked in C++ (finite coordinates, indices in range), where a message names the first bad row.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_INDEX_DTYPES = (np.dtype(np.int32), np.dtype(np.uint32))
+
+
+def _as_array(name: str, a) -> np.ndarray:
+    try:
+        return np.asarray(a)
+    except Exception as exc:  # ragged lists, objects without __array__
+        raise TypeError(f"{name}: cannot be read as an array ({exc})") from None
+
+
+def _check_shape(name: str, a: np.ndarray, what: str) -> None:
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name}: expected shape ({what}, 3), got {a.shape}")
+
+
+def vertices(a) -> np.ndarray:
+    """(V, 3) float32, C-contiguous. Floating dtypes are accepted (float64 is rounded to float32, the
+    library's precision); integer dtypes only where float32 holds every value (int8/16, uint8/16)."""
+    a = _as_array("vertices", a)
+    if a.dtype.kind == "f":
+        pass
+    elif a.dtype.kind in "iu" and np.can_cast(a.dtype, np.float32, casting="safe"):
+        pass
+    else:
+        raise TypeError(f"vertices: dtype {a.dtype} does not convert losslessly to float32")
+    _check_shape("vertices", a, "V")
+    with np.errstate(over="ignore"):
+        return np.ascontiguousarray(a, dtype=np.float32)
+
+
+def faces(a, num_vertices: int) -> np.ndarray:
+    """(F, 3) int32 or uint32, C-contiguous. Other integer dtypes are converted once their values are
+    known to fit; non-integer dtypes raise TypeError."""
+    a = _as_array("faces", a)
+    if a.dtype.kind not in "iu":
+        raise TypeError(f"faces: dtype {a.dtype} is not an integer type")
+    _check_shape("faces", a, "F")
+    if a.dtype in _INDEX_DTYPES:
+        return np.ascontiguousarray(a)
+    if a.dtype.itemsize < 4:
+        return np.ascontiguousarray(a, dtype=np.int32)
+    bad = (a < 0) | (a >= num_vertices)
+    if bad.any():
+        row = int(np.argmax(bad.any(axis=1)))
+        col = int(np.argmax(bad[row]))
+        value = int(a[row, col])
+        if value < 0:
+            raise ValueError(f"faces: row {row} has negative index {value}")
+        raise ValueError(f"faces: row {row} has index {value} out of range for {num_vertices} vertices")
+    return np.ascontiguousarray(a, dtype=np.int32)
+
+
+def threads(t) -> int:
+    """None (all cores) or a positive int; 0 is passed for None."""
+    if t is None:
+        return 0
+    if isinstance(t, bool) or not isinstance(t, (int, np.integer)):
+        raise TypeError(f"threads: expected None or an int, got {type(t).__name__}")
+    if t < 1:
+        raise ValueError(f"threads: must be >= 1, got {t}")
+    return int(t)

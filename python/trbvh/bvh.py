@@ -1,0 +1,77 @@
+"""trbvh.build() and the Bvh it returns."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core, _validate
+
+BUILDERS = ("lbvh",)
+
+
+class Bvh:
+    """A BVH over a triangle mesh.
+
+    The node layout of ``to_numpy()``: depth-first pre-order with node 0 the root; ``bounds`` (N, 2, 3)
+    float32 [min, max]; ``children`` (N, 2) int32, -1 for leaves; ``prim_start`` (N,) and ``prim_count``
+    (N,) int32 (a leaf's range of ``prim_ids``; 0 count for internal nodes); ``prim_ids`` (R,) int32, the
+    triangle of each reference.
+    """
+
+    def __init__(self, native, vertices: np.ndarray, faces: np.ndarray):
+        self._native = native
+        self._vertices = vertices
+        self._faces = faces
+
+    def sah_cost(self) -> float:
+        """Eq. 1 of the paper over the final tree (Ci = 1.2, Cl = 0, Ct = 1 unless configured), / A(root)."""
+        return float(self._native.sah_cost())
+
+    @property
+    def stats(self) -> dict:
+        """nodes, leaves, references, depth, triangles, builder, and per-stage wall times in ms."""
+        n = self._native
+        times = dict(n.stage_ms)
+        return {
+            "builder": n.builder,
+            "triangles": int(n.num_triangles),
+            "nodes": int(n.num_nodes),
+            "leaves": int(n.num_leaves),
+            "references": int(n.num_references),
+            "depth": int(n.depth),
+            "times_ms": times,
+            "total_ms": float(sum(times.values())),
+        }
+
+    def to_numpy(self) -> dict:
+        """The tree as numpy arrays (copies): bounds, children, prim_start, prim_count, prim_ids."""
+        return self._native.to_numpy()
+
+    def __repr__(self) -> str:
+        s = self.stats
+        return (f"Bvh(builder={s['builder']!r}, triangles={s['triangles']}, nodes={s['nodes']}, "
+                f"sah={self.sah_cost():.3f})")
+
+
+def build(vertices, faces, *, builder: str = "lbvh", device: str = "cpu", treelet_size: int = 7,
+          rounds: int = 3, gamma: int = 7, gamma_growth: int = 2, split_budget: float = 0.0,
+          threads: int | None = None, ci: float = 1.2, ct: float = 1.0) -> Bvh:
+    """Build a BVH over a triangle mesh.
+
+    vertices: (V, 3) floating array; faces: (F, 3) integer array of vertex indices.
+    builder: one of trbvh.BUILDERS. device: "cpu".
+    treelet_size, rounds, gamma, gamma_growth: treelet optimization (paper §4; n = 7, 3 rounds, γ = 7 doubled).
+    split_budget: β of §5, at most floor(β·F) extra references. threads: CPU threads, None for all.
+    ci, ct: SAH constants of Eq. 1 and 2.
+    """
+    if not isinstance(builder, str):
+        raise TypeError(f"builder: expected a str, got {type(builder).__name__}")
+    if builder not in BUILDERS:
+        raise ValueError(f"builder: unknown builder {builder!r} (available: {', '.join(BUILDERS)})")
+    if device != "cpu":
+        raise ValueError(f"device: unknown device {device!r} (available: 'cpu')")
+    v = _validate.vertices(vertices)
+    f = _validate.faces(faces, v.shape[0])
+    native = _core.build(v, f, builder, int(treelet_size), int(rounds), int(gamma), int(gamma_growth),
+                         float(split_budget), 1e-5, float(ci), float(ct), _validate.threads(threads))
+    return Bvh(native, v, f)
