@@ -25,7 +25,7 @@ void bind_core_math(py::module_& m) {
             return out;
         },
         py::arg("points"), py::arg("lo"), py::arg("hi"),
-        "60-bit Morton codes of points on the 2^21-per-axis grid over [lo, hi] (paper §3.1).");
+        "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1).");
 }
 
 }  // namespace trbvh::python

@@ -4,6 +4,7 @@
 #include "cpu/lbvh_hierarchy.hpp"
 #include "cpu/morton_codes.hpp"
 #include "cpu/radix_sort.hpp"
+#include "trbvh/core/morton.hpp"
 
 namespace trbvh::cpu {
 
@@ -13,7 +14,7 @@ void build_lbvh_tree(const References& refs, const BuildConfig& config, int thre
     std::vector<std::int32_t> order(refs.size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::int32_t>(i);
     timer.lap("morton");
-    radix_sort_pairs(codes, order, 3 * 21, threads);
+    radix_sort_pairs(codes, order, kMortonBits, threads);
     timer.lap("sort");
     lbvh_hierarchy(codes, order, tree, threads);
     timer.lap("hierarchy");

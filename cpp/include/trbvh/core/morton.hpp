@@ -1,4 +1,4 @@
-// 60-bit Morton codes (paper §3.1): 21 bits per axis, over the bounds of the primitives' centroids.
+// 60-bit Morton codes (paper §3.1): 20 bits per axis, over the bounds of the primitives' centroids.
 // 60 bits instead of the 30 of earlier GPU builders keep the spatial partitioning accurate in scenes of
 // large extent (the paper's discussion of Table 3).
 #pragma once
@@ -9,11 +9,12 @@
 
 namespace trbvh {
 
-constexpr int kMortonBitsPerAxis = 21;
+constexpr int kMortonBitsPerAxis = 20;
+constexpr int kMortonBits = 3 * kMortonBitsPerAxis;
 constexpr std::uint32_t kMortonAxisMax = (1u << kMortonBitsPerAxis) - 1u;
 
 /// Spread the low 21 bits of v so that bit k moves to bit 3k.
-TRBVH_HD std::uint64_t morton_spread21(std::uint32_t v) {
+TRBVH_HD std::uint64_t morton_spread(std::uint32_t v) {
     std::uint64_t x = v & 0x1fffffu;
     x = (x | (x << 32)) & 0x1f00000000ffffull;
     x = (x | (x << 16)) & 0x1f0000ff0000ffull;
@@ -23,13 +24,13 @@ TRBVH_HD std::uint64_t morton_spread21(std::uint32_t v) {
     return x;
 }
 
-/// Interleave three 21-bit integers: x takes bit 3k+2, y bit 3k+1, z bit 3k.
+/// Interleave three integers of up to 21 bits: x takes bit 3k+2, y bit 3k+1, z bit 3k.
 TRBVH_HD std::uint64_t morton_interleave(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
-    return (morton_spread21(x) << 2) | (morton_spread21(y) << 1) | morton_spread21(z);
+    return (morton_spread(x) << 2) | (morton_spread(y) << 1) | morton_spread(z);
 }
 
-/// Grid of 2^21 cells per axis over a box: cell = floor((p - lo) * scale), clamped to [0, 2^21 - 1].
-/// scale = 2^21 / extent (0 on an axis of zero extent, where every point falls in cell 0).
+/// Grid of 2^20 cells per axis over a box: cell = floor((p - lo) * scale), clamped to [0, 2^20 - 1].
+/// scale = 2^20 / extent (0 on an axis of zero extent, where every point falls in cell 0).
 struct MortonGrid {
     Vec3 lo;
     Vec3 scale;
@@ -37,7 +38,7 @@ struct MortonGrid {
 
 TRBVH_HD float morton_axis_scale(float lo, float hi) {
     float extent = hi - lo;
-    return extent > 0.0f ? 2097152.0f / extent : 0.0f;
+    return extent > 0.0f ? 1048576.0f / extent : 0.0f;
 }
 
 TRBVH_HD MortonGrid morton_grid(const Aabb& bounds) {
@@ -49,7 +50,7 @@ TRBVH_HD MortonGrid morton_grid(const Aabb& bounds) {
 TRBVH_HD std::uint32_t morton_quantize(float p, float lo, float scale) {
     float q = (p - lo) * scale;
     if (!(q > 0.0f)) return 0u;  // also catches NaN
-    if (q >= 2097151.0f) return kMortonAxisMax;
+    if (q >= 1048575.0f) return kMortonAxisMax;
     return static_cast<std::uint32_t>(q);
 }
 
