@@ -1,0 +1,100 @@
+"""The LBVH builder (Karras 2012 hierarchy + Eq. 2 leaf collapse): validity, SAH, determinism, degenerate input."""
+
+import numpy as np
+import pytest
+
+import trbvh
+from bvh_checks import assert_valid_bvh, sah_cost_float64
+from conftest import load_scene, random_mesh
+
+
+def build_lbvh(vertices, faces, **kw):
+    return trbvh.build(vertices, faces, builder="lbvh", **kw)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 17, 1000])
+def test_tree_is_valid_on_random_meshes(n):
+    v, f = random_mesh(n, seed=n)
+    assert_valid_bvh(build_lbvh(v, f).to_numpy(), v, f)
+
+
+def test_tree_is_valid_on_each_shared_scene(scene):
+    name, mesh = scene
+    bvh = build_lbvh(mesh.vertices, mesh.faces)
+    assert_valid_bvh(bvh.to_numpy(), mesh.vertices, mesh.faces)
+
+
+@pytest.mark.parametrize("n", [1, 50, 5000])
+def test_sah_cost_matches_float64_recomputation(n):
+    v, f = random_mesh(n, seed=7)
+    bvh = build_lbvh(v, f)
+    assert bvh.sah_cost() == pytest.approx(sah_cost_float64(bvh.to_numpy()), rel=1e-5)
+
+
+def test_sah_cost_honours_configured_constants():
+    v, f = random_mesh(3000, seed=3)
+    bvh = build_lbvh(v, f, ci=2.0, ct=0.5)
+    assert bvh.sah_cost() == pytest.approx(sah_cost_float64(bvh.to_numpy(), ci=2.0, ct=0.5), rel=1e-5)
+
+
+def test_dragon_lbvh_sah_reproduces_the_paper():
+    """Table 3 gives LBVH (with the Eq. 2 collapse) an SAH of 70.00 on DRAGON."""
+    mesh = load_scene("dragon")
+    sah = build_lbvh(mesh.vertices, mesh.faces).sah_cost()
+    assert sah == pytest.approx(70.00, rel=0.015)
+
+
+def test_identical_arrays_for_one_and_two_threads():
+    mesh = trbvh.demo_scene(50_000)
+    a = build_lbvh(mesh.vertices, mesh.faces, threads=1).to_numpy()
+    b = build_lbvh(mesh.vertices, mesh.faces, threads=2).to_numpy()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_ten_thousand_copies_of_one_triangle_build_shallow():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    f = np.tile(np.array([[0, 1, 2]], dtype=np.int32), (10_000, 1))
+    bvh = build_lbvh(v, f)
+    assert_valid_bvh(bvh.to_numpy(), v, f)
+    assert bvh.stats["depth"] <= 20
+
+
+def test_all_equal_centroids_build_shallow():
+    """Triangles of different sizes sharing one centroid: every Morton code is equal, the index breaks ties."""
+    rng = np.random.default_rng(5)
+    n = 4096
+    base = rng.normal(size=(n, 3, 3))
+    base -= base.mean(axis=1, keepdims=True)
+    v = base.reshape(-1, 3).astype(np.float32)
+    f = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
+    bvh = build_lbvh(v, f)
+    assert_valid_bvh(bvh.to_numpy(), v, f)
+    assert bvh.stats["depth"] <= 2 * int(np.log2(n)) + 2
+
+
+def test_empty_mesh_gives_empty_bvh():
+    bvh = build_lbvh(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32))
+    arrays = bvh.to_numpy()
+    assert arrays["bounds"].shape == (0, 2, 3) and arrays["prim_ids"].size == 0
+    assert bvh.sah_cost() == 0.0
+    assert bvh.stats["nodes"] == 0
+
+
+def test_single_triangle_is_a_single_leaf():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    f = np.array([[0, 1, 2]], dtype=np.int32)
+    bvh = build_lbvh(v, f)
+    arrays = bvh.to_numpy()
+    assert_valid_bvh(arrays, v, f)
+    assert arrays["children"].tolist() == [[-1, -1]]
+    assert bvh.sah_cost() == pytest.approx(1.0)
+
+
+def test_stats_report_the_tree_and_stage_times():
+    v, f = random_mesh(500, seed=2)
+    s = build_lbvh(v, f).stats
+    assert s["builder"] == "lbvh" and s["triangles"] == 500 and s["references"] == 500
+    assert s["leaves"] <= 500 and s["nodes"] == 2 * s["leaves"] - 1
+    assert {"morton", "sort", "hierarchy", "fit", "collapse"} <= set(s["times_ms"])
+    assert all(t >= 0 for t in s["times_ms"].values())
