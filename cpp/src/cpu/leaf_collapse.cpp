@@ -8,24 +8,76 @@ namespace trbvh::cpu {
 
 namespace {
 
-/// Appends the triangle ids of the references under `node`, left to right, to `out` and returns how
-/// many were appended after removing repeats of one triangle.
-std::int32_t gather_leaf(const BinaryTree& tree, const References& refs, std::int32_t node, std::int32_t* out,
-                         std::vector<std::int32_t>& stack) {
+/// Subtrees of at least this many final nodes are emitted by a task of their own.
+constexpr std::int32_t kTaskNodes = 16384;
+
+struct CollapsePlan {
+    const BinaryTree& tree;
+    std::vector<std::int32_t> leaf_prim;    ///< triangle of each intermediate leaf
+    std::vector<std::uint8_t> collapse;     ///< Eq. 2 picks the leaf case here
+    std::vector<std::int32_t> final_size;   ///< nodes of the final subtree rooted here
+    std::vector<std::int32_t> gathered;     ///< references per final leaf, before repeats are merged
+    std::vector<std::int32_t> source;       ///< intermediate node of each final node
+};
+
+/// Writes the triangle ids of the references under `node`, left to right, to `out`, sorted and with
+/// repeats of one triangle merged; returns how many remain.
+std::int32_t gather_leaf(const BinaryTree& tree, const std::int32_t* leaf_prim, std::int32_t node, std::int32_t* out,
+                         std::vector<std::int32_t>& walk) {
+    if (tree.is_leaf(node)) {
+        out[0] = leaf_prim[node - tree.num_internal()];
+        return 1;
+    }
     std::int32_t n = 0;
-    stack.assign(1, node);
-    while (!stack.empty()) {
-        std::int32_t v = stack.back();
-        stack.pop_back();
+    walk.assign(1, node);
+    while (!walk.empty()) {
+        std::int32_t v = walk.back();
+        walk.pop_back();
         if (tree.is_leaf(v)) {
-            out[n++] = refs.prim[tree.leaf_ref[v - tree.num_internal()]];
+            out[n++] = leaf_prim[v - tree.num_internal()];
         } else {
-            stack.push_back(tree.right[v]);
-            stack.push_back(tree.left[v]);
+            walk.push_back(tree.right[v]);
+            walk.push_back(tree.left[v]);
         }
     }
     std::sort(out, out + n);
     return static_cast<std::int32_t>(std::unique(out, out + n) - out);
+}
+
+/// Emits the final subtree of intermediate node `node` at pre-order index `index`, its references from
+/// `ref_offset` on: a left child follows its parent, a right child follows the left child's subtree, and
+/// reference ranges follow the same left-to-right order. Large child subtrees become tasks.
+void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t index, std::int32_t ref_offset) {
+    struct Item {
+        std::int32_t node, index, ref_offset;
+    };
+    const BinaryTree& tree = plan.tree;
+    std::vector<Item> stack{{node, index, ref_offset}};
+    std::vector<std::int32_t> walk;
+    while (!stack.empty()) {
+        Item it = stack.back();
+        stack.pop_back();
+        plan.source[it.index] = it.node;
+        out.box[it.index] = tree.box[it.node];
+        out.prim_start[it.index] = it.ref_offset;
+        if (plan.collapse[it.node]) {
+            out.prim_count[it.index] = gather_leaf(tree, plan.leaf_prim.data(), it.node, &plan.gathered[it.ref_offset], walk);
+            continue;
+        }
+        const std::int32_t l = tree.left[it.node], r = tree.right[it.node];
+        const Item children[2] = {{r, it.index + 1 + plan.final_size[l], it.ref_offset + tree.count[l]},
+                                  {l, it.index + 1, it.ref_offset}};
+        out.left[it.index] = children[1].index;
+        out.right[it.index] = children[0].index;
+        for (const Item& c : children) {
+            if (plan.final_size[c.node] >= kTaskNodes) {
+#pragma omp task default(shared) firstprivate(c)
+                emit_subtree(plan, out, c.node, c.index, c.ref_offset);
+            } else {
+                stack.push_back(c);
+            }
+        }
+    }
 }
 
 }  // namespace
@@ -41,80 +93,50 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, const SahPara
     if (m == 0) return;
 
     // Final subtree sizes, bottom-up: a node where Eq. 2 picks the leaf case becomes one final node.
-    std::vector<std::uint8_t> collapse(static_cast<std::size_t>(tree.num_nodes()), 1);
-    std::vector<std::int32_t> final_size(static_cast<std::size_t>(tree.num_nodes()), 1);
+    CollapsePlan plan{tree, {}, {}, {}, {}, {}};
+    plan.leaf_prim.resize(static_cast<std::size_t>(m));
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int32_t k = 0; k < m; ++k) plan.leaf_prim[k] = refs.prim[tree.leaf_ref[k]];
+    plan.collapse.assign(static_cast<std::size_t>(tree.num_nodes()), 1);
+    plan.final_size.assign(static_cast<std::size_t>(tree.num_nodes()), 1);
     bottom_up_traversal(
         tree, threads, [](std::int32_t, std::int32_t) {},
         [&](std::int32_t node) {
             const std::int32_t l = tree.left[node], r = tree.right[node];
-            collapse[node] = prefers_leaf(sah, tree.area[node], tree.count[node], tree.cost[l], tree.cost[r]);
-            final_size[node] = collapse[node] ? 1 : 1 + final_size[l] + final_size[r];
+            const bool leaf = prefers_leaf(sah, tree.area[node], tree.count[node], tree.cost[l], tree.cost[r]);
+            plan.collapse[node] = leaf;
+            plan.final_size[node] = leaf ? 1 : 1 + plan.final_size[l] + plan.final_size[r];
         });
 
-    // Pre-order numbering, top-down: a left child follows its parent, a right child follows the left
-    // child's subtree; reference ranges follow the same left-to-right order.
-    const std::int32_t num_final = final_size[0];
+    const std::int32_t num_final = plan.final_size[0];
     out.box.resize(num_final);
     out.left.assign(num_final, -1);
     out.right.assign(num_final, -1);
     out.prim_start.resize(num_final);
     out.prim_count.assign(num_final, 0);
-    std::vector<std::int32_t> source(num_final);
-    std::vector<std::int32_t> leaves;
-    struct Item {
-        std::int32_t node, index, ref_offset;
-    };
-    std::vector<Item> stack{{0, 0, 0}};
-    while (!stack.empty()) {
-        Item it = stack.back();
-        stack.pop_back();
-        source[it.index] = it.node;
-        out.box[it.index] = tree.box[it.node];
-        out.prim_start[it.index] = it.ref_offset;
-        if (collapse[it.node]) {
-            leaves.push_back(it.index);
-            continue;
-        }
-        const std::int32_t l = tree.left[it.node], r = tree.right[it.node];
-        const std::int32_t li = it.index + 1, ri = it.index + 1 + final_size[l];
-        out.left[it.index] = li;
-        out.right[it.index] = ri;
-        stack.push_back({r, ri, it.ref_offset + tree.count[l]});
-        stack.push_back({l, li, it.ref_offset});
-    }
-
-    // Gather each leaf's references into its range; leaves are independent.
-    std::vector<std::int32_t> gathered(static_cast<std::size_t>(tree.count[0]));
-    const std::int64_t num_leaves = static_cast<std::int64_t>(leaves.size());
+    plan.source.resize(num_final);
+    plan.gathered.resize(static_cast<std::size_t>(tree.count[0]));
 #pragma omp parallel num_threads(threads)
-    {
-        std::vector<std::int32_t> walk;
-#pragma omp for schedule(dynamic, 256)
-        for (std::int64_t i = 0; i < num_leaves; ++i) {
-            const std::int32_t index = leaves[i];
-            out.prim_count[index] =
-                gather_leaf(tree, refs, source[index], &gathered[out.prim_start[index]], walk);
-        }
-    }
+#pragma omp single
+    emit_subtree(plan, out, 0, 0, 0);
 
-    // Compact away the slots that merged repeats left empty (none without splitting).
-    std::vector<std::int32_t> shift(static_cast<std::size_t>(num_final) + 1, 0);
-    bool any_repeat = false;
+    // Compact away the slots that merged repeats left empty (none without splitting). Every node's
+    // subtree follows it in pre-order, so subtracting the slots freed before a node moves its range.
+    std::vector<std::int32_t> freed(static_cast<std::size_t>(num_final) + 1, 0);
     for (std::int32_t i = 0; i < num_final; ++i) {
-        const std::int32_t slots = collapse[source[i]] ? tree.count[source[i]] : 0;
-        shift[i + 1] = shift[i] + (slots - out.prim_count[i]);
-        any_repeat |= slots != out.prim_count[i];
+        const std::int32_t slots = plan.collapse[plan.source[i]] ? tree.count[plan.source[i]] : 0;
+        freed[i + 1] = freed[i] + (slots - out.prim_count[i]);
     }
-    if (!any_repeat) {
-        out.prim_ids = std::move(gathered);
+    if (freed[num_final] == 0) {
+        out.prim_ids = std::move(plan.gathered);
         return;
     }
-    out.prim_ids.resize(gathered.size() - static_cast<std::size_t>(shift[num_final]));
+    out.prim_ids.resize(plan.gathered.size() - static_cast<std::size_t>(freed[num_final]));
     for (std::int32_t i = 0; i < num_final; ++i) {
         const std::int32_t old_start = out.prim_start[i];
-        out.prim_start[i] = old_start - shift[i];
-        if (collapse[source[i]])
-            std::copy(gathered.begin() + old_start, gathered.begin() + old_start + out.prim_count[i],
+        out.prim_start[i] = old_start - freed[i];
+        if (plan.collapse[plan.source[i]])
+            std::copy(plan.gathered.begin() + old_start, plan.gathered.begin() + old_start + out.prim_count[i],
                       out.prim_ids.begin() + out.prim_start[i]);
     }
 }
