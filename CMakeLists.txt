@@ -75,3 +75,20 @@ if(TRBVH_PYTHON OR SKBUILD)
                                            TRBVH_CXX_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
   install(TARGETS _core DESTINATION trbvh)
 endif()
+
+# The C++ library for other projects: `cmake --install` puts the headers, libtrbvh and a CMake package in
+# place, so that `find_package(trbvh CONFIG)` gives the target trbvh::trbvh. (The Python wheel carries only
+# the extension module.)
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS trbvh EXPORT trbvhTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/trbvh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT trbvhTargets NAMESPACE trbvh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trbvh)
+  configure_package_config_file(cmake/trbvhConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/trbvhConfig.cmake
+                                INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trbvh)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/trbvhConfigVersion.cmake
+                                   COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/trbvhConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/trbvhConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trbvh)
+endif()
