@@ -5,7 +5,9 @@
 #include "cpu/lbvh_builder.hpp"
 #include "cpu/leaf_collapse.hpp"
 #include "cpu/parallel.hpp"
+#include "cpu/trace_copy.hpp"
 #include "cpu/triangle_references.hpp"
+#include "reference/sweep_sah_builder.hpp"
 
 namespace trbvh {
 
@@ -27,9 +29,14 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
         case Builder::Lbvh:
             cpu::build_lbvh_tree(refs, config, threads, tree, timer);
             break;
+        case Builder::SweepSah:
+            cpu::build_sweep_sah_tree(refs, config, threads, tree, timer);
+            break;
     }
     cpu::leaf_collapse(tree, refs, config.sah, out, threads);
     timer.lap("collapse");
+    out.trace = cpu::make_trace_copy(out, mesh, threads);
+    timer.lap("trace_copy");
     return out;
 }
 

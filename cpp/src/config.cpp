@@ -27,17 +27,21 @@ void BuildConfig::validate() const {
             "split_budget must be a finite number >= 0, got " + std::to_string(split_budget));
     require(std::isfinite(sbvh_alpha) && sbvh_alpha >= 0 && sbvh_alpha <= 1,
             "sbvh_alpha must be in [0, 1], got " + std::to_string(sbvh_alpha));
+    require(std::isfinite(sbvh_reference_limit) && sbvh_reference_limit >= 1,
+            "sbvh_reference_limit must be a finite number >= 1, got " + std::to_string(sbvh_reference_limit));
     require(threads >= 0, "threads must be >= 1 (or 0 for all), got " + std::to_string(threads));
 }
 
 Builder parse_builder(const std::string& name) {
     if (name == "lbvh") return Builder::Lbvh;
-    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh)");
+    if (name == "sweep_sah") return Builder::SweepSah;
+    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, sweep_sah)");
 }
 
 const char* builder_name(Builder b) {
     switch (b) {
         case Builder::Lbvh: return "lbvh";
+        case Builder::SweepSah: return "sweep_sah";
     }
     return "?";
 }

@@ -6,7 +6,7 @@ import numpy as np
 
 from . import _core, _validate
 
-BUILDERS = ("lbvh",)
+BUILDERS = ("lbvh", "sweep_sah")
 
 
 class Bvh:

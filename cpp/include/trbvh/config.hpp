@@ -9,6 +9,7 @@ namespace trbvh {
 
 enum class Builder {
     Lbvh,  ///< Karras 2012 hierarchy + Eq. 2 leaf collapse
+    SweepSah,  ///< full-sweep SAH of MacDonald & Booth 1990 + Eq. 2 leaf collapse (the paper's baseline)
 };
 
 struct BuildConfig {
@@ -20,6 +21,7 @@ struct BuildConfig {
     int gamma_growth = 2;     ///< γ is multiplied by this after each round (§4.6)
     float split_budget = 0;   ///< β of §5: at most floor(β·m) extra references
     float sbvh_alpha = 1e-5f; ///< SBVH's overlap threshold α
+    float sbvh_reference_limit = 2; ///< SBVH: at most this many references per triangle, on average
     int threads = 0;          ///< CPU threads; 0 = all available
 
     /// Throws std::invalid_argument on a parameter out of range.
