@@ -1,0 +1,68 @@
+// Treelet restructuring (§4): form the treelet under a root (§4.1), find its optimal topology by dynamic
+// programming (§4.3–4.5), and rebuild it from the same nodes when that lowers C(root). A treelet's leaves
+// and everything below them stay untouched; only its n−1 internal nodes are relinked and refitted.
+//
+// Two forms with bit-identical results: restructure_treelet(warp, ...) is the paper's one-treelet-per-warp
+// form, written once for the CPU's EmulatedWarp and for a CUDA warp; restructure_treelet(...) without a
+// warp is the same computation on one thread, which the CPU backend uses because it is the faster there.
+#pragma once
+
+#include <cstdint>
+
+#include "trbvh/core/aabb.hpp"
+#include "trbvh/core/sah.hpp"
+#include "trbvh/core/schedule.hpp"
+#include "trbvh/core/tree_arrays.hpp"
+#include "trbvh/core/treelet_dp.hpp"
+#include "trbvh/core/treelet_formation.hpp"
+#include "trbvh/core/treelet_reconstruction.hpp"
+#include "trbvh/core/warp.hpp"
+
+namespace trbvh {
+
+/// Restructures the treelet of n leaves (3 … 8) under `root`, whose subtree must hold at least n
+/// references and whose C(root) must be up to date. Writes nothing unless c_opt < C(root) (§4.5).
+/// Returns whether the treelet was rewritten.
+TRBVH_HD bool restructure_treelet(const TreeArrays& tree, std::int32_t root, int n, const SahParams& sah,
+                                  TreeletScratch& sc) {
+    TreeletNodes nodes;
+    form_treelet(tree, root, n, nodes);
+    Aabb box[kMaxTreeletLeaves];
+    float cost[kMaxTreeletLeaves];
+    std::int32_t count[kMaxTreeletLeaves];
+    for (int i = 0; i < n; ++i) {
+        box[i] = tree.box[nodes.leaf[i]];
+        cost[i] = tree.cost[nodes.leaf[i]];
+        count[i] = tree.count[nodes.leaf[i]];
+    }
+    const float c_opt = optimize_treelet_dp(box, cost, count, n, sah, sc);
+    if (!(c_opt < tree.cost[root])) return false;
+    TreeletTopology topology;
+    reconstruct_treelet(sc, nodes, n, topology);
+    write_treelet(tree, nodes, box, topology, sc, n);
+    return true;
+}
+
+/// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32).
+template <class Warp>
+TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
+                                  const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+    typename Warp::template Lanes<std::int32_t> leaf, internal;
+    form_treelet(w, tree, root, n, leaf, internal);
+    typename Warp::template Lanes<Aabb> box;
+    typename Warp::template Lanes<float> cost;
+    typename Warp::template Lanes<std::int32_t> count;
+    w.for_each_lane([&](int lane) {
+        if (lane < n) {
+            box[lane] = tree.box[leaf[lane]];
+            cost[lane] = tree.cost[leaf[lane]];
+            count[lane] = tree.count[leaf[lane]];
+        }
+    });
+    const float c_opt = optimize_treelet_dp(w, box, cost, count, n, schedule, sah, sc);
+    if (!(c_opt < tree.cost[root])) return false;
+    reconstruct_treelet(w, tree, leaf, internal, box, sc, n);
+    return true;
+}
+
+}  // namespace trbvh

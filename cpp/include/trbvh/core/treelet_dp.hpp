@@ -1,0 +1,259 @@
+// The optimal topology of a treelet's n leaves by dynamic programming: Algorithm 2 of the paper with the
+// partition enumeration of Algorithm 3, costs per Eq. 2 (the collapse of a subset into one leaf
+// considered), in a warp form (§4.5) and a one-thread form that give bit-identical results.
+//
+// Subsets of leaves are bitmasks s; for each s with two or more leaves the DP keeps
+//   c_opt[s]  = min(Ct·A(s)·N(s), Ci·A(s) + c_opt[p] + c_opt[s∖p]) over the partitions p (Eq. 2),
+//   p_opt[s]  = the best p: the leaves of s that go to the left subtree.
+// Alg. 3 never puts the lowest leaf of s into p, so mirror images are skipped. The inner loop minimises
+// c_opt[p] + c_opt[s∖p] and adds Ci·A(s) afterwards, as the paper does; the final cost is then evaluated
+// with the Eq. 2 helpers of sah.hpp in the order a refit of the new subtree uses ((Ci·A + C(left)) +
+// C(right)), so c_opt equals the C(n) the rebuilt nodes will store, bit for bit.
+//
+// Ties: among partitions of equal cost the numerically lowest p wins (the first one Alg. 3 meets), in
+// either form. Areas never come out as −0 (see Aabb::half_area: the three products cannot all be −0), so
+// the order in which subset boxes are merged changes no cost.
+#pragma once
+
+#include <cstdint>
+
+#include "trbvh/core/aabb.hpp"
+#include "trbvh/core/sah.hpp"
+#include "trbvh/core/schedule.hpp"
+#include "trbvh/core/warp.hpp"
+
+namespace trbvh {
+
+/// The DP's arrays, indexed by subset (§4.4): on the GPU the warp's shared memory, on the CPU a local.
+struct TreeletScratch {
+    float cost[1 << kMaxTreeletLeaves];                ///< A(s) until s is optimized, then c_opt[s] (§4.4)
+    std::int32_t count[1 << kMaxTreeletLeaves];        ///< N(s), references under the leaves of s
+    std::uint8_t partition[1 << kMaxTreeletLeaves];    ///< p_opt[s]
+};
+
+constexpr float kTreeletInfinity = __builtin_huge_valf();
+
+/// Alg. 3's first partition of s: the lowest leaf of δ = s without its lowest leaf.
+TRBVH_HD std::uint32_t first_partition(std::uint32_t s) {
+    const std::uint32_t delta = (s - 1) & s;
+    return (0u - delta) & s;
+}
+
+/// Eq. 2 for subset s once its best partition is known; stores c_opt[s] over A(s) and p_opt[s].
+TRBVH_HD void finish_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s, std::uint32_t p) {
+    sc.cost[s] = subtree_cost(sah, sc.cost[s], sc.count[s], sc.cost[p], sc.cost[s ^ p]);
+    sc.partition[s] = static_cast<std::uint8_t>(p);
+}
+
+/// Lines 13–21 of Alg. 2 for one subset, with Alg. 3 enumerating every partition.
+TRBVH_HD void optimize_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s) {
+    const std::uint32_t delta = (s - 1) & s;
+    std::uint32_t p = (0u - delta) & s;
+    float best = kTreeletInfinity;
+    std::uint32_t best_p = p;
+    do {
+        const float c = sc.cost[p] + sc.cost[s ^ p];
+        if (c < best) {
+            best = c;
+            best_p = p;
+        }
+        p = (p - delta) & s;
+    } while (p != 0);
+    finish_subset(sc, sah, s, best_p);
+}
+
+/// Spreads the bits of x over the positions of `mask` (lowest bit of x to the lowest set bit of mask).
+TRBVH_HD std::uint32_t deposit_bits(std::uint32_t x, std::uint32_t mask) {
+    std::uint32_t out = 0;
+    for (std::uint32_t bit = 1; mask != 0 && x != 0; bit <<= 1) {
+        const std::uint32_t low = mask & (0u - mask);
+        if (x & bit) {
+            out |= low;
+            x &= ~bit;
+        }
+        mask ^= low;
+    }
+    return out;
+}
+
+/// One lane's share of the partitions of s: p = deposit(x, δ) for x in [x_begin, x_end), x = 0 skipped;
+/// after the first, Alg. 3's step gives each next p.
+/// Returns the lowest-p minimum of c_opt[p] + c_opt[s∖p] in `best`/`best_p`, which start at
+/// (∞, first partition) so that every lane agrees on the pick when all candidates are infinite.
+TRBVH_HD void best_partition_in_range(const TreeletScratch& sc, std::uint32_t s, std::uint32_t x_begin,
+                                      std::uint32_t x_end, float& best, std::uint32_t& best_p) {
+    const std::uint32_t delta = (s - 1) & s;
+    best = kTreeletInfinity;
+    best_p = first_partition(s);
+    std::uint32_t p = deposit_bits(x_begin, delta);
+    for (std::uint32_t x = x_begin; x < x_end; ++x, p = (p - delta) & s) {
+        if (x == 0) continue;
+        const float c = sc.cost[p] + sc.cost[s ^ p];
+        if (c < best) {
+            best = c;
+            best_p = p;
+        }
+    }
+}
+
+/// The DP on one thread. Leaves' boxes, costs C(L_i) and counts N(L_i) in arrays of n (2 … 8).
+/// Subsets are visited in increasing bitmask order, which puts every subset after all of its own.
+/// Returns c_opt of the full set; `sc` holds c_opt and p_opt of every subset of two or more leaves.
+TRBVH_HD float optimize_treelet_dp(const Aabb* box, const float* cost, const std::int32_t* count, int n,
+                                   const SahParams& sah, TreeletScratch& sc) {
+    const std::uint32_t full = (1u << n) - 1u;
+    Aabb subset_box[1 << kMaxTreeletLeaves];
+    sc.count[0] = 0;
+    for (std::uint32_t s = 1; s <= full; ++s) {
+        const std::uint32_t low = s & (0u - s);
+        const int i = lowest_lane(low);
+        if (s == low) {
+            subset_box[s] = box[i];
+            sc.cost[s] = cost[i];
+        } else {
+            subset_box[s] = merge(subset_box[s ^ low], box[i]);
+            sc.cost[s] = subset_box[s].half_area();
+        }
+        sc.count[s] = sc.count[s ^ low] + count[i];
+    }
+    for (std::uint32_t s = 3; s <= full; ++s)
+        if ((s & (s - 1)) != 0) optimize_subset(sc, sah, s);
+    return sc.cost[full];
+}
+
+/// The DP on a warp (§4.5). Lane i < n holds leaf i's box, cost and count.
+///  1. A(s), N(s) for every subset: lane l takes the 2^(n−5) subsets whose 5 highest bits equal l, first
+///     uniting the leaves of those high bits, then adding each combination of the remaining low leaves.
+///  2. c_opt of single leaves.
+///  3. Sizes 2 … n−2 by the pre-generated schedule, one subset per lane and round.
+///  4. Size n−1: n subsets, 4 lanes each, every lane a quarter of the partitions, then a min-reduction.
+///  5. Size n: all 32 lanes over the partitions of the full set, then a min-reduction.
+/// Reductions pick the lowest lane holding the minimum; lanes hold increasing ranges of p, so this is the
+/// lowest minimal p, as in the one-thread form.
+template <class Warp>
+TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<Aabb>& box,
+                                   const typename Warp::template Lanes<float>& cost,
+                                   const typename Warp::template Lanes<std::int32_t>& count, int n,
+                                   const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+    using FloatLanes = typename Warp::template Lanes<float>;
+    using BoolLanes = typename Warp::template Lanes<bool>;
+    constexpr int kGroupBits = 5;
+    const std::uint32_t full = (1u << n) - 1u;
+
+    // 1. Areas and counts, grouped by the 5 highest bits of s.
+    const int low_bits = n > kGroupBits ? n - kGroupBits : 0;
+    typename Warp::template Lanes<Aabb> high_box;
+    typename Warp::template Lanes<std::int32_t> high_count;
+    w.for_each_lane([&](int lane) {
+        high_box[lane] = Aabb::empty();
+        high_count[lane] = 0;
+    });
+    for (int i = low_bits; i < n; ++i) {
+        const Aabb b = w.broadcast(box, i);
+        const std::int32_t c = w.broadcast(count, i);
+        w.for_each_lane([&](int lane) {
+            if ((lane >> (i - low_bits)) & 1) {
+                high_box[lane].grow(b);
+                high_count[lane] += c;
+            }
+        });
+    }
+    Aabb low_box[kMaxTreeletLeaves];
+    std::int32_t low_count[kMaxTreeletLeaves];
+    for (int i = 0; i < low_bits; ++i) {
+        low_box[i] = w.broadcast(box, i);
+        low_count[i] = w.broadcast(count, i);
+    }
+    w.for_each_lane([&](int lane) {
+        if ((static_cast<std::uint32_t>(lane) << low_bits) > full) return;
+        for (std::uint32_t low = 0; low < (1u << low_bits); ++low) {
+            const std::uint32_t s = (static_cast<std::uint32_t>(lane) << low_bits) | low;
+            if ((s & (s - 1)) == 0) continue;  // empty set and single leaves
+            Aabb b = high_box[lane];
+            std::int32_t c = high_count[lane];
+            for (int i = 0; i < low_bits; ++i)
+                if ((low >> i) & 1) {
+                    b.grow(low_box[i]);
+                    c += low_count[i];
+                }
+            sc.cost[s] = b.half_area();
+            sc.count[s] = c;
+        }
+    });
+    // 2. Single leaves.
+    w.for_each_lane([&](int lane) {
+        if (lane < n) {
+            sc.cost[1u << lane] = cost[lane];
+            sc.count[1u << lane] = count[lane];
+        }
+    });
+    w.sync();
+
+    // 3. Sizes 2 … n−2.
+    for (int r = 0; r < schedule.num_rounds; ++r) {
+        w.for_each_lane([&](int lane) {
+            const std::uint32_t s = schedule.subset[r][lane];
+            if (s != 0) optimize_subset(sc, sah, s);
+        });
+        w.sync();
+    }
+
+    FloatLanes best;
+    typename Warp::template Lanes<std::uint32_t> best_p;
+    BoolLanes holds_min;
+
+    // 4. Size n−1: the subset without leaf g goes to lanes 4g … 4g+3.
+    if (n - 1 >= 2) {
+        const std::uint32_t x_count = 1u << (n - 2);
+        const std::uint32_t x_per_lane = x_count >= 4 ? x_count / 4 : 1;
+        w.for_each_lane([&](int lane) {
+            const int g = lane / 4;
+            const std::uint32_t q = static_cast<std::uint32_t>(lane % 4);
+            best[lane] = kTreeletInfinity;
+            best_p[lane] = 0;
+            if (g < n) {
+                const std::uint32_t x_begin = q * x_per_lane;
+                const std::uint32_t x_end = x_begin + x_per_lane < x_count ? x_begin + x_per_lane : x_count;
+                best_partition_in_range(sc, full ^ (1u << g), x_begin, x_end, best[lane], best_p[lane]);
+            }
+        });
+        const FloatLanes group_min = w.reduce_min(best, 4);
+        w.for_each_lane([&](int lane) { holds_min[lane] = lane / 4 < n && best[lane] == group_min[lane]; });
+        const std::uint32_t votes = w.ballot(holds_min);
+        w.for_each_lane([&](int lane) {
+            const int g = lane / 4;
+            if (g < n && lane == 4 * g + lowest_lane((votes >> (4 * g)) & 0xfu))
+                finish_subset(sc, sah, full ^ (1u << g), best_p[lane]);
+        });
+        w.sync();
+    }
+
+    // 5. Size n: the full set over all lanes.
+    const std::uint32_t x_count = 1u << (n - 1);
+    const std::uint32_t x_per_lane = x_count >= static_cast<std::uint32_t>(Warp::kWidth) ? x_count / Warp::kWidth : 1;
+    w.for_each_lane([&](int lane) {
+        const std::uint32_t x_begin = static_cast<std::uint32_t>(lane) * x_per_lane;
+        const std::uint32_t x_end = x_begin + x_per_lane < x_count ? x_begin + x_per_lane : x_count;
+        if (x_begin < x_count) {
+            best_partition_in_range(sc, full, x_begin, x_end, best[lane], best_p[lane]);
+        } else {
+            best[lane] = kTreeletInfinity;
+            best_p[lane] = first_partition(full);
+        }
+    });
+    const FloatLanes all_min = w.reduce_min(best, Warp::kWidth);
+    w.for_each_lane([&](int lane) { holds_min[lane] = best[lane] == all_min[lane]; });
+    const std::uint32_t p = w.broadcast(best_p, lowest_lane(w.ballot(holds_min)));
+    const float c_root = subtree_cost(sah, sc.cost[full], sc.count[full], sc.cost[p], sc.cost[full ^ p]);
+    w.sync();
+    w.for_each_lane([&](int lane) {
+        if (lane == 0) {
+            sc.cost[full] = c_root;
+            sc.partition[full] = static_cast<std::uint8_t>(p);
+        }
+    });
+    w.sync();
+    return c_root;
+}
+
+}  // namespace trbvh

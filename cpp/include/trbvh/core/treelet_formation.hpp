@@ -1,0 +1,81 @@
+// Treelet formation (§4.1): start from the treelet root and its two children, then repeatedly turn the
+// treelet leaf of largest surface area into a treelet internal node (its two children become leaves)
+// until there are n leaves. Only internal nodes of the tree can be expanded; the areas come from their own
+// array (§4.5) so that no box is fetched.
+//
+// Order, shared by both forms below and fixed for bit-identical results: internal node j is the j-th node
+// expanded (the root is 0); expanding leaf i puts its left child in slot i and its right child in the
+// first free slot; among leaves of equal area the lowest slot is expanded.
+#pragma once
+
+#include <cstdint>
+
+#include "trbvh/core/schedule.hpp"
+#include "trbvh/core/tree_arrays.hpp"
+#include "trbvh/core/warp.hpp"
+
+namespace trbvh {
+
+/// A treelet's nodes: leaf[i] for the n leaves, internal[j] for the n−1 internal nodes, root first.
+struct TreeletNodes {
+    std::int32_t leaf[kMaxTreeletLeaves];
+    std::int32_t internal[kMaxTreeletLeaves - 1];
+};
+
+/// The formation key of a treelet leaf: its area if it can be expanded, below every area if not.
+TRBVH_HD float expansion_key(const TreeArrays& tree, std::int32_t node) {
+    return tree.is_leaf(node) ? -1.0f : tree.area[node];
+}
+
+/// Forms the treelet under `root` (an internal node with at least n references below it) on one thread.
+TRBVH_HD void form_treelet(const TreeArrays& tree, std::int32_t root, int n, TreeletNodes& out) {
+    float key[kMaxTreeletLeaves];
+    out.internal[0] = root;
+    out.leaf[0] = tree.left[root];
+    out.leaf[1] = tree.right[root];
+    key[0] = expansion_key(tree, out.leaf[0]);
+    key[1] = expansion_key(tree, out.leaf[1]);
+    for (int leaves = 2; leaves < n; ++leaves) {
+        int best = 0;
+        for (int i = 1; i < leaves; ++i)
+            if (key[i] > key[best]) best = i;
+        const std::int32_t node = out.leaf[best];
+        out.internal[leaves - 1] = node;
+        out.leaf[best] = tree.left[node];
+        out.leaf[leaves] = tree.right[node];
+        key[best] = expansion_key(tree, out.leaf[best]);
+        key[leaves] = expansion_key(tree, out.leaf[leaves]);
+    }
+}
+
+/// The same formation on a warp, one node per lane (§4.5): lane i holds leaf i, lane j internal node j;
+/// the leaf to expand is found by a max-reduction and a ballot for the lowest lane holding the maximum.
+template <class Warp>
+TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
+                           typename Warp::template Lanes<std::int32_t>& leaf,
+                           typename Warp::template Lanes<std::int32_t>& internal) {
+    typename Warp::template Lanes<float> key;
+    const std::int32_t root_left = tree.left[root], root_right = tree.right[root];
+    w.for_each_lane([&](int lane) {
+        internal[lane] = lane == 0 ? root : -1;
+        leaf[lane] = lane == 0 ? root_left : (lane == 1 ? root_right : -1);
+        key[lane] = leaf[lane] >= 0 ? expansion_key(tree, leaf[lane]) : -1.0f;
+    });
+    typename Warp::template Lanes<bool> is_best;
+    for (int leaves = 2; leaves < n; ++leaves) {
+        const typename Warp::template Lanes<float> best_key = w.reduce_max(key, Warp::kWidth);
+        w.for_each_lane([&](int lane) { is_best[lane] = lane < leaves && key[lane] == best_key[lane]; });
+        const int best = lowest_lane(w.ballot(is_best));
+        const std::int32_t node = w.broadcast(leaf, best);
+        const std::int32_t node_left = tree.left[node], node_right = tree.right[node];
+        w.for_each_lane([&](int lane) {
+            if (lane == leaves - 1) internal[lane] = node;
+            if (lane == best || lane == leaves) {
+                leaf[lane] = lane == best ? node_left : node_right;
+                key[lane] = expansion_key(tree, leaf[lane]);
+            }
+        });
+    }
+}
+
+}  // namespace trbvh
