@@ -6,6 +6,7 @@
 #include "cpu/leaf_collapse.hpp"
 #include "cpu/parallel.hpp"
 #include "cpu/trace_copy.hpp"
+#include "cpu/treelet_optimization.hpp"
 #include "cpu/triangle_references.hpp"
 #include "reference/sweep_sah_builder.hpp"
 
@@ -28,6 +29,11 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
     switch (config.builder) {
         case Builder::Lbvh:
             cpu::build_lbvh_tree(refs, config, threads, tree, timer);
+            break;
+        case Builder::Trbvh:  // §3.1, Fig. 3: the LBVH, then rounds of treelet optimization (§4)
+            cpu::build_lbvh_tree(refs, config, threads, tree, timer);
+            cpu::optimize_treelets(tree, config, threads);
+            timer.lap("optimize");
             break;
         case Builder::SweepSah:
             cpu::build_sweep_sah_tree(refs, config, threads, tree, timer);

@@ -34,13 +34,15 @@ void BuildConfig::validate() const {
 
 Builder parse_builder(const std::string& name) {
     if (name == "lbvh") return Builder::Lbvh;
+    if (name == "trbvh") return Builder::Trbvh;
     if (name == "sweep_sah") return Builder::SweepSah;
-    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, sweep_sah)");
+    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, trbvh, sweep_sah)");
 }
 
 const char* builder_name(Builder b) {
     switch (b) {
         case Builder::Lbvh: return "lbvh";
+        case Builder::Trbvh: return "trbvh";
         case Builder::SweepSah: return "sweep_sah";
     }
     return "?";

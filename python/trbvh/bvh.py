@@ -6,7 +6,7 @@ import numpy as np
 
 from . import _core, _validate
 
-BUILDERS = ("lbvh", "sweep_sah")
+BUILDERS = ("trbvh", "lbvh", "sweep_sah")
 
 
 class Bvh:
@@ -53,7 +53,7 @@ class Bvh:
                 f"sah={self.sah_cost():.3f})")
 
 
-def build(vertices, faces, *, builder: str = "lbvh", device: str = "cpu", treelet_size: int = 7,
+def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treelet_size: int = 7,
           rounds: int = 3, gamma: int = 7, gamma_growth: int = 2, split_budget: float = 0.0,
           threads: int | None = None, ci: float = 1.2, ct: float = 1.0) -> Bvh:
     """Build a BVH over a triangle mesh.

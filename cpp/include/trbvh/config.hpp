@@ -9,6 +9,7 @@ namespace trbvh {
 
 enum class Builder {
     Lbvh,  ///< Karras 2012 hierarchy + Eq. 2 leaf collapse
+    Trbvh,  ///< LBVH + treelet restructuring (§4) + Eq. 2 leaf collapse: the paper's method
     SweepSah,  ///< full-sweep SAH of MacDonald & Booth 1990 + Eq. 2 leaf collapse (the paper's baseline)
 };
 
