@@ -1,0 +1,27 @@
+"""Assembles bench/RESULTS.md from the reports the benchmarks write to bench/out/*.md, in pipeline order."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ORDER = ["lbvh", "treelet", "treelet_params", "reference", "presplit", "trace", "robustness", "crossover", "cuda",
+         "cuda_trace"]
+HEADER = """# Benchmark results
+
+Every table below was produced by the script in bench/ named in its section, on the machine it names.
+Times are medians over several runs after a warm-up. SAH costs are Eq. 1 of the paper (Ci = 1.2, Cl = 0,
+Ct = 1) over the final tree. Re-run a script to refresh its section, then `python bench/assemble_results.py`.
+"""
+
+
+def main() -> None:
+    reports = {p.stem: p for p in (HERE / "out").glob("*.md")}
+    names = [n for n in ORDER if n in reports] + sorted(set(reports) - set(ORDER))
+    parts = [HEADER] + [reports[n].read_text().strip() + "\n" for n in names]
+    (HERE / "RESULTS.md").write_text("\n".join(parts))
+    print(f"bench/RESULTS.md: {', '.join(names)}")
+
+
+if __name__ == "__main__":
+    main()
