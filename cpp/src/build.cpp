@@ -5,6 +5,7 @@
 #include "cpu/lbvh_builder.hpp"
 #include "cpu/leaf_collapse.hpp"
 #include "cpu/parallel.hpp"
+#include "cpu/presplit.hpp"
 #include "cpu/trace_copy.hpp"
 #include "cpu/treelet_optimization.hpp"
 #include "cpu/triangle_references.hpp"
@@ -25,6 +26,11 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
 
     cpu::References refs = cpu::triangle_references(mesh, threads);
     timer.lap("references");
+    if (config.split_budget > 0) {  // §5; validate() admits it only for the builders that take it
+        refs = cpu::presplit(mesh, refs, config.split_budget, threads);
+        timer.lap("presplit");
+    }
+    out.num_split_references = refs.size();
     cpu::BinaryTree tree;
     switch (config.builder) {
         case Builder::Lbvh:

@@ -25,6 +25,10 @@ void BuildConfig::validate() const {
     require(gamma_growth >= 1, "gamma_growth must be >= 1, got " + std::to_string(gamma_growth));
     require(std::isfinite(split_budget) && split_budget >= 0,
             "split_budget must be a finite number >= 0, got " + std::to_string(split_budget));
+    require(split_budget == 0 || builder_presplits(builder),
+            std::string("split_budget: builder '") + builder_name(builder) +
+                "' takes no pre-split references (lbvh and trbvh do), so split_budget must be 0, got " +
+                std::to_string(split_budget));
     require(std::isfinite(sbvh_alpha) && sbvh_alpha >= 0 && sbvh_alpha <= 1,
             "sbvh_alpha must be in [0, 1], got " + std::to_string(sbvh_alpha));
     require(std::isfinite(sbvh_reference_limit) && sbvh_reference_limit >= 1,
@@ -46,6 +50,15 @@ const char* builder_name(Builder b) {
         case Builder::SweepSah: return "sweep_sah";
     }
     return "?";
+}
+
+bool builder_presplits(Builder b) {
+    switch (b) {
+        case Builder::Lbvh: return true;
+        case Builder::Trbvh: return true;
+        case Builder::SweepSah: return false;
+    }
+    return false;
 }
 
 }  // namespace trbvh

@@ -54,6 +54,7 @@ void bind_build(py::module_& m) {
         .def_property_readonly("num_nodes", &Bvh::num_nodes)
         .def_property_readonly("num_leaves", &Bvh::num_leaves)
         .def_property_readonly("num_references", [](const Bvh& b) { return b.prim_ids.size(); })
+        .def_property_readonly("num_split_references", [](const Bvh& b) { return b.num_split_references; })
         .def_property_readonly("num_triangles", [](const Bvh& b) { return b.num_triangles; })
         .def_property_readonly("depth", &Bvh::depth)
         .def_property_readonly("builder", [](const Bvh& b) { return b.builder; })

@@ -29,7 +29,11 @@ class Bvh:
 
     @property
     def stats(self) -> dict:
-        """nodes, leaves, references, depth, triangles, builder, and per-stage wall times in ms."""
+        """nodes, leaves, references, depth, triangles, builder, and per-stage wall times in ms.
+
+        ``references`` counts prim_ids (repeats of one triangle in a leaf merged); ``split_references`` counts
+        the references the builder partitioned, triangles plus pre-split pieces (split_budget, paper §5).
+        """
         n = self._native
         times = dict(n.stage_ms)
         return {
@@ -38,6 +42,7 @@ class Bvh:
             "nodes": int(n.num_nodes),
             "leaves": int(n.num_leaves),
             "references": int(n.num_references),
+            "split_references": int(n.num_split_references),
             "depth": int(n.depth),
             "times_ms": times,
             "total_ms": float(sum(times.values())),

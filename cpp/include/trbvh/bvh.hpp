@@ -32,6 +32,7 @@ struct Bvh {
     SahParams sah{};
     std::string builder;
     std::size_t num_triangles = 0;
+    std::size_t num_split_references = 0;  ///< the builder's input: triangles plus pre-split pieces (§5)
     std::map<std::string, double> stage_ms;  ///< wall time of each stage, in build order
 
     std::size_t num_nodes() const { return box.size(); }

@@ -32,4 +32,9 @@ struct BuildConfig {
 Builder parse_builder(const std::string& name);
 const char* builder_name(Builder b);
 
+/// Whether a builder takes pre-split references (§5, split_budget > 0): those that start from the LBVH,
+/// whose spatial-median planes the pre-split cuts at (§5.2). SweepSAH, the unsplit baseline, partitions
+/// by SAH instead, and SBVH splits references itself (sbvh_alpha); for them split_budget must stay 0.
+bool builder_presplits(Builder b);
+
 }  // namespace trbvh

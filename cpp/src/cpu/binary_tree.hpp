@@ -18,6 +18,9 @@ namespace trbvh::cpu {
 struct References {
     std::vector<Aabb> box;
     std::vector<std::int32_t> prim;
+    /// The box (over doubled centroids) the LBVH's Morton grid spans; empty means the bounds of these
+    /// references' doubled centroids. Pre-splitting sets it to the grid whose planes it cut at (§5.2).
+    Aabb morton_bounds = Aabb::empty();
 
     std::size_t size() const { return box.size(); }
 };

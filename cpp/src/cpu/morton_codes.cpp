@@ -26,6 +26,10 @@ Aabb centroid_bounds(const References& refs, int threads) {
     return bounds;
 }
 
+Aabb morton_grid_bounds(const References& refs, int threads) {
+    return refs.morton_bounds.is_empty() ? centroid_bounds(refs, threads) : refs.morton_bounds;
+}
+
 std::vector<std::uint64_t> morton_codes(const References& refs, const Aabb& bounds, int threads) {
     const std::int64_t m = static_cast<std::int64_t>(refs.size());
     std::vector<std::uint64_t> codes(static_cast<std::size_t>(m));

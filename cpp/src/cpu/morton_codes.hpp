@@ -11,6 +11,9 @@ namespace trbvh::cpu {
 /// Bounds of the references' doubled centroids (lo + hi, which needs no rounding).
 Aabb centroid_bounds(const References& refs, int threads);
 
+/// The box the Morton grid of `refs` spans: refs.morton_bounds when set, else centroid_bounds.
+Aabb morton_grid_bounds(const References& refs, int threads);
+
 std::vector<std::uint64_t> morton_codes(const References& refs, const Aabb& centroid_bounds, int threads);
 
 }  // namespace trbvh::cpu
