@@ -9,6 +9,7 @@
 #include "cpu/trace_copy.hpp"
 #include "cpu/treelet_optimization.hpp"
 #include "cpu/triangle_references.hpp"
+#include "reference/sbvh_builder.hpp"
 #include "reference/sweep_sah_builder.hpp"
 
 namespace trbvh {
@@ -43,6 +44,9 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
             break;
         case Builder::SweepSah:
             cpu::build_sweep_sah_tree(refs, config, threads, tree, timer);
+            break;
+        case Builder::Sbvh:
+            cpu::build_sbvh_tree(mesh, refs, config, threads, tree, timer);
             break;
     }
     cpu::leaf_collapse(tree, refs, config.sah, out, threads);

@@ -40,7 +40,8 @@ Builder parse_builder(const std::string& name) {
     if (name == "lbvh") return Builder::Lbvh;
     if (name == "trbvh") return Builder::Trbvh;
     if (name == "sweep_sah") return Builder::SweepSah;
-    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, trbvh, sweep_sah)");
+    if (name == "sbvh") return Builder::Sbvh;
+    throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, trbvh, sweep_sah, sbvh)");
 }
 
 const char* builder_name(Builder b) {
@@ -48,6 +49,7 @@ const char* builder_name(Builder b) {
         case Builder::Lbvh: return "lbvh";
         case Builder::Trbvh: return "trbvh";
         case Builder::SweepSah: return "sweep_sah";
+        case Builder::Sbvh: return "sbvh";
     }
     return "?";
 }
@@ -57,6 +59,7 @@ bool builder_presplits(Builder b) {
         case Builder::Lbvh: return true;
         case Builder::Trbvh: return true;
         case Builder::SweepSah: return false;
+        case Builder::Sbvh: return false;
     }
     return false;
 }

@@ -6,7 +6,7 @@ import numpy as np
 
 from . import _core, _validate
 
-BUILDERS = ("trbvh", "lbvh", "sweep_sah")
+BUILDERS = ("trbvh", "lbvh", "sweep_sah", "sbvh")
 
 
 class Bvh:
@@ -60,7 +60,7 @@ class Bvh:
 
 def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treelet_size: int = 7,
           rounds: int = 3, gamma: int = 7, gamma_growth: int = 2, split_budget: float = 0.0,
-          threads: int | None = None, ci: float = 1.2, ct: float = 1.0) -> Bvh:
+          threads: int | None = None, ci: float = 1.2, ct: float = 1.0, sbvh_alpha: float = 1e-5) -> Bvh:
     """Build a BVH over a triangle mesh.
 
     vertices: (V, 3) floating array; faces: (F, 3) integer array of vertex indices.
@@ -68,6 +68,8 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     treelet_size, rounds, gamma, gamma_growth: treelet optimization (paper §4; n = 7, 3 rounds, γ = 7 doubled).
     split_budget: β of §5, at most floor(β·F) extra references. threads: CPU threads, None for all.
     ci, ct: SAH constants of Eq. 1 and 2.
+    sbvh_alpha: builder sbvh tries spatial splits where the object split's children overlap by more than
+    sbvh_alpha·A(root) (Stich et al. 2009; 1e-5 as in the paper; 1 turns them off).
     """
     if not isinstance(builder, str):
         raise TypeError(f"builder: expected a str, got {type(builder).__name__}")
@@ -78,5 +80,5 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     v = _validate.vertices(vertices)
     f = _validate.faces(faces, v.shape[0])
     native = _core.build(v, f, builder, int(treelet_size), int(rounds), int(gamma), int(gamma_growth),
-                         float(split_budget), 1e-5, float(ci), float(ct), _validate.threads(threads))
+                         float(split_budget), float(sbvh_alpha), float(ci), float(ct), _validate.threads(threads))
     return Bvh(native, v, f)

@@ -11,6 +11,7 @@ enum class Builder {
     Lbvh,  ///< Karras 2012 hierarchy + Eq. 2 leaf collapse
     Trbvh,  ///< LBVH + treelet restructuring (§4) + Eq. 2 leaf collapse: the paper's method
     SweepSah,  ///< full-sweep SAH of MacDonald & Booth 1990 + Eq. 2 leaf collapse (the paper's baseline)
+    Sbvh,      ///< spatial splits of Stich et al. 2009 + Eq. 2 leaf collapse (the paper's baseline with splits)
 };
 
 struct BuildConfig {

@@ -1,5 +1,5 @@
 // The full SAH sweep over object partitions of MacDonald & Booth 1990, shared by SweepSAH and SBVH's
-// object split (Stich et al. 2009 §3): with the references of a node sorted by centroid along each axis,
+// object split (Stich et al. 2009): with the references of a node sorted by centroid along each axis,
 // every split of a sorted order into a prefix and a suffix is priced by SAH, A(L)·N(L) + A(R)·N(R),
 // from one suffix sweep of boxes and one prefix sweep.
 //
