@@ -224,8 +224,8 @@ TRBVH_HD int median_plane(const MortonGrid& grid, const Aabb& box, SplitPlane& p
 TRBVH_HD int plane_importance(int bit) { return bit / 3 - kMortonBitsPerAxis; }
 
 /// The real cube root of x >= 0, as one fixed sequence of IEEE operations so that host and device agree:
-/// x = f·2^(3q) with f in [1, 8), cbrt(f) by 4 Newton steps from the chord 1 + (f − 1)/7 (below 1e-8
-/// relative error on that range), times 2^q.
+/// x = f·2^(3q + r) with f in [1, 2), r in {0, 1, 2}; cbrt(f·2^r) starts from a quadratic in f times
+/// 2^(r/3) (0.13% off) and takes 2 Newton steps (then within 1 ulp); times 2^q.
 TRBVH_HD float cube_root(float x) {
     using namespace split_detail;
     if (!(x > 0.0f)) return 0.0f;
@@ -237,9 +237,11 @@ TRBVH_HD float cube_root(float x) {
     const int e = static_cast<int>(float_bits(x) >> 23) - 127;
     const int r = ((e % 3) + 3) % 3;
     const int q = (e - r) / 3 + bias;
-    const float f = bits_float((float_bits(x) & 0x007fffffu) | (static_cast<std::uint32_t>(127 + r) << 23));
-    float y = 1.0f + (f - 1.0f) / 7.0f;
-    for (int k = 0; k < 4; ++k) y = ((y + y) + f / (y * y)) / 3.0f;
+    const float f = bits_float((float_bits(x) & 0x007fffffu) | 0x3f800000u);
+    const float g = f * static_cast<float>(1 << r);
+    const float root_of_two_r = r == 0 ? 1.0f : (r == 1 ? 1.25992105f : 1.58740105f);
+    float y = ((-0.05864003f * f + 0.43357731f) * f + 0.62634222f) * root_of_two_r;
+    for (int k = 0; k < 2; ++k) y = ((y + y) + g / (y * y)) / 3.0f;
     return y * power_of_two(q);
 }
 
