@@ -1,6 +1,10 @@
 """Triangle pre-splitting (paper §5): the budget ⌊β·m⌋, the pieces' boxes, the split planes, and the BVH built on
 the pieces by the builders that take them (lbvh, trbvh)."""
 
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -234,3 +238,14 @@ def test_budget_beyond_the_reference_limit_raises_value_error():
     v, f = random_mesh(10)
     with pytest.raises(ValueError, match="split_budget"):
         trbvh.build(v, f, builder="lbvh", split_budget=2.0e8)
+
+
+@pytest.mark.skipif(shutil.which("nvcc") is None, reason="nvcc not found")
+def test_split_math_compiles_as_device_code_for_sm90(tmp_path):
+    source = Path(__file__).resolve().parent / "cuda" / "split_check.cu"
+    cmd = ["nvcc", "-arch=sm_90", "-x", "cu", "-std=c++17", "-fmad=false",
+           "-I", str(Path(__file__).resolve().parents[1] / "cpp" / "include"), "-c", str(source),
+           "-o", str(tmp_path / "split_check.o")]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "warning" not in result.stderr.lower(), result.stderr
