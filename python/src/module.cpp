@@ -8,4 +8,5 @@ PYBIND11_MODULE(_core, m) {
     trbvh::python::bind_build_info(m);
     trbvh::python::bind_presplit(m);
     trbvh::python::bind_treelet(m);
+    trbvh::python::bind_trace(m);
 }

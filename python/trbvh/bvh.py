@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _core, _validate
+from .hits import Hits, ray_arrays
 
 BUILDERS = ("trbvh", "lbvh", "sweep_sah", "sbvh")
 
@@ -51,6 +52,22 @@ class Bvh:
     def to_numpy(self) -> dict:
         """The tree as numpy arrays (copies): bounds, children, prim_start, prim_count, prim_ids."""
         return self._native.to_numpy()
+
+    def intersect(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None) -> Hits:
+        """Closest hit of each ray origin + t·direction with tmin <= t <= tmax (t in units of |direction|).
+
+        origins, directions: (N, 3) arrays; or one (N, 6) array of origin|direction rows as ``origins`` with
+        directions None. tmin, tmax: scalars or (N,) arrays. Rays with a NaN or infinite component or a zero
+        direction miss. The triangle test is watertight (Woop, Benthin & Wald 2013). threads: None for all.
+        """
+        o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
+        t, prim, u, v = _core.intersect(self._native, o, d, lo, hi, _validate.threads(threads))
+        return Hits(t, prim, u, v)
+
+    def occluded(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None) -> np.ndarray:
+        """bool (N,): whether each ray hits anything with tmin <= t <= tmax. Arguments as for intersect()."""
+        o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
+        return _core.occluded(self._native, o, d, lo, hi, _validate.threads(threads))
 
     def __repr__(self) -> str:
         s = self.stats

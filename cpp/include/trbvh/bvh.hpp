@@ -20,6 +20,7 @@
 
 #include "trbvh/config.hpp"
 #include "trbvh/core/aabb.hpp"
+#include "trbvh/trace_copy.hpp"
 
 namespace trbvh {
 
@@ -34,6 +35,7 @@ struct Bvh {
     std::size_t num_triangles = 0;
     std::size_t num_split_references = 0;  ///< the builder's input: triangles plus pre-split pieces (§5)
     std::map<std::string, double> stage_ms;  ///< wall time of each stage, in build order
+    TraceCopy trace;  ///< what ray queries read (trbvh/trace.hpp): node boxes and triangles, copied at build time
 
     std::size_t num_nodes() const { return box.size(); }
     bool is_leaf(std::int32_t node) const { return left[node] < 0; }

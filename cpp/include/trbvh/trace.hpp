@@ -1,0 +1,39 @@
+// Ray queries on a built BVH: closest hit and any hit, on the CPU (OpenMP over rays).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "trbvh/bvh.hpp"
+
+namespace trbvh {
+
+/// Non-owning views of a batch of rays: ray i starts at origins + i·origin_stride and points along
+/// directions + i·direction_stride (3 floats each; a stride of 6 reads one (N, 6) array of
+/// origin|direction rows). tmin/tmax are per ray with stride 1, or one value for all with stride 0.
+struct RaysView {
+    const float* origins = nullptr;
+    const float* directions = nullptr;
+    std::size_t origin_stride = 3, direction_stride = 3;
+    std::size_t count = 0;
+    const float* tmin = nullptr;
+    const float* tmax = nullptr;
+    std::size_t tmin_stride = 0, tmax_stride = 0;
+};
+
+/// Output arrays of `count` entries each. A miss gives t = +inf, prim = -1, u = v = 0.
+struct HitsView {
+    float* t = nullptr;
+    std::int32_t* prim = nullptr;  ///< the triangle's index in the mesh
+    float* u = nullptr;            ///< barycentrics: the hit point is (1 − u − v)·v0 + u·v1 + v·v2
+    float* v = nullptr;
+};
+
+/// Closest hit of each ray within [tmin, tmax] (watertight test of Woop et al. 2013). Rays with a NaN or
+/// infinite component, a zero direction or an empty interval miss. `threads` 0 = all available.
+void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int threads);
+
+/// Whether each ray hits anything within [tmin, tmax] (1) or not (0); stops at the first hit found.
+void occluded(const Bvh& bvh, const RaysView& rays, std::uint8_t* out, int threads);
+
+}  // namespace trbvh

@@ -1,0 +1,23 @@
+// The trace copy of a BVH: what ray queries read, made at build time from the final BVH and the mesh, so
+// that a Bvh stays valid after the caller's arrays are freed.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "trbvh/core/traversal.hpp"
+
+namespace trbvh {
+
+struct TraceCopy {
+    /// The internal nodes in pre-order, node 0 the root (core/traversal.hpp). A BVH whose root is a leaf
+    /// gets one node holding that leaf and an empty box; an empty BVH gets none.
+    std::vector<TraceNode> nodes;
+    /// The corners of each reference's triangle, in the order of Bvh::prim_ids. A triangle of zero area
+    /// is stored as the point of its first corner, which the watertight test never hits.
+    std::vector<Triangle> triangles;
+    /// Stack entries a traversal needs: the depth of the tree, at least 1.
+    std::int32_t stack_size = 0;
+};
+
+}  // namespace trbvh
