@@ -33,7 +33,7 @@ struct NodeWork {
 /// schedule; the final BinaryTree is numbered from the topology alone (to_binary_tree). A child code
 /// >= 0 is an internal slot, ~k the leaf slot k.
 struct SbvhState {
-    const MeshView& mesh;
+    std::vector<Triangle> triangles;
     SahParams sah;
     float min_overlap;  ///< α·A(root)
     std::vector<std::int32_t> left, right;
@@ -116,7 +116,7 @@ bool spatial_partition(const SbvhState& s, const NodeWork& w, const SpatialSplit
     duplicated = 0;
     for (Straddler& st : straddlers) {
         const Aabb whole = st.below;
-        split_reference(s.mesh, {whole, st.id}, axis, pos, st.below, st.above);
+        split_reference(s.triangles.data(), {whole, st.id}, axis, pos, st.below, st.above);
         const double below_whole = sah_term(merge(lbox, whole), nl + 1) + sah_term(rbox, nr);
         const double above_whole = sah_term(lbox, nl) + sah_term(merge(rbox, whole), nr + 1);
         const double both = sah_term(merge(lbox, st.below), nl + 1) + sah_term(merge(rbox, st.above), nr + 1);
@@ -214,7 +214,7 @@ void build_subtree(SbvhState& s, std::unique_ptr<NodeWork> root) {
             const float overlap = overlap_area(bounds_of(cut, object.position),
                                                bounds_of(cut + object.position, n - object.position));
             const SpatialSplit split = overlap > s.min_overlap
-                                           ? find_spatial_split(w->orders[0].data(), n, w->box, s.mesh)
+                                           ? find_spatial_split(w->orders[0].data(), n, w->box, s.triangles.data())
                                            : SpatialSplit{};
             if (split.found && split.cost < object.cost) {
                 l = std::make_unique<NodeWork>();
@@ -317,7 +317,8 @@ void build_sbvh_tree(const MeshView& mesh, References& refs, const BuildConfig& 
     root->slot = 0;
     timer.lap("sort");
 
-    SbvhState state{mesh, config.sah, config.sbvh_alpha * root->box.half_area(), {}, {}, {}};
+    SbvhState state{triangle_corners(mesh, threads), config.sah, config.sbvh_alpha * root->box.half_area(),
+                    {}, {}, {}};
     state.left.resize(static_cast<std::size_t>(max_refs));
     state.right.resize(static_cast<std::size_t>(max_refs));
     state.leaves.resize(static_cast<std::size_t>(max_refs));

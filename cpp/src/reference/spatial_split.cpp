@@ -11,13 +11,19 @@ namespace {
 
 /// The bin planes of one axis: plane j at lo + extent·j/B, j = 0..B, monotone in j.
 struct BinPlanes {
-    float lo, extent;
-    int bins;
+    int bins = 0;
+    float lo = 0, scale = 0;  ///< scale = B / extent, for a first guess of a bin
+    std::array<float, kSpatialBins + 1> at;
 
-    float plane(int j) const { return lo + extent * (static_cast<float>(j) / static_cast<float>(bins)); }
+    BinPlanes() = default;
+    BinPlanes(float lo_, float extent, int bins_) : bins(bins_), lo(lo_), scale(static_cast<float>(bins_) / extent) {
+        for (int j = 0; j <= bins; ++j) at[j] = lo + extent * (static_cast<float>(j) / static_cast<float>(bins));
+    }
+
+    float plane(int j) const { return at[j]; }
 
     int estimate(float x) const {
-        const int j = static_cast<int>((x - lo) / extent * static_cast<float>(bins));
+        const int j = static_cast<int>((x - lo) * scale);
         return std::min(std::max(j, 0), bins - 1);
     }
 
@@ -46,10 +52,15 @@ Aabb slab_of(Aabb box, int axis, float lo, float hi) {
     return box.is_empty() ? Aabb::empty() : box;
 }
 
-ConvexPolygon reference_polygon(const MeshView& mesh, const SweepItem& item) {
-    const std::uint32_t f = static_cast<std::uint32_t>(item.id);
-    return triangle_in_box(mesh.vertex(mesh.index(f, 0)), mesh.vertex(mesh.index(f, 1)),
-                           mesh.vertex(mesh.index(f, 2)), item.box);
+/// `b` cut to `box`; empty when they do not meet.
+Aabb clamped(const Aabb& b, const Aabb& box) {
+    const Aabb c{vmax(b.lo, box.lo), vmin(b.hi, box.hi)};
+    return c.is_empty() ? Aabb::empty() : c;
+}
+
+ConvexPolygon reference_polygon(const Triangle* triangles, const SweepItem& item) {
+    const Triangle& t = triangles[item.id];
+    return triangle_in_box(t.a, t.b, t.c, item.box);
 }
 
 struct AxisBins {
@@ -57,8 +68,10 @@ struct AxisBins {
     std::array<std::int32_t, kSpatialBins> enter, exit;
 };
 
-/// Adds a reference spanning bins first..last to `bins`, one piece per bin: the part of `poly` (the
-/// reference's polygon) between the bin's planes, within the reference's box.
+/// Adds a reference spanning bins first..last to `bins`, one piece per bin: the bounds of the part of
+/// `poly` (the reference's polygon) between the bin's planes, within the reference's box. The part of a
+/// convex polygon in a slab has for corners the polygon's corners inside it and the crossings of its
+/// edges with the slab's two planes, so one walk around the edges finds every piece.
 void chop_into_bins(const ConvexPolygon& poly, const Aabb& box, int axis, const BinPlanes& planes, int first,
                     int last, AxisBins& bins) {
     if (poly.n == 0) {
@@ -66,19 +79,32 @@ void chop_into_bins(const ConvexPolygon& poly, const Aabb& box, int axis, const 
             bins.box[j].grow(slab_of(box, axis, planes.plane(j), planes.plane(j + 1)));
         return;
     }
-    ConvexPolygon parts[2] = {poly, {}}, below;
-    int rest = 0;
-    for (int j = first; j < last; ++j) {
-        split_polygon(parts[rest], axis, planes.plane(j + 1), below, parts[1 - rest]);
-        bins.box[j].grow(polygon_bounds_within(below, box));
-        rest = 1 - rest;
+    std::array<Aabb, kSpatialBins> piece;
+    for (int j = first; j <= last; ++j) piece[j] = Aabb::empty();
+    const auto bin_of = [&](float x) { return std::min(std::max(planes.first_bin(x), first), last); };
+    for (int i = 0; i < poly.n; ++i) {
+        const Vec3& p = poly.v[i];
+        const Vec3& q = poly.v[i + 1 == poly.n ? 0 : i + 1];
+        const float pa = axis_of(p, axis), qa = axis_of(q, axis);
+        const int bp = bin_of(pa), bq = bin_of(qa);
+        piece[bp].grow(p);
+        if (bp > first && pa == planes.plane(bp)) piece[bp - 1].grow(p);  // a corner on a plane
+        for (int k = std::min(bp, bq) + 1; k <= std::max(bp, bq); ++k) {
+            const float plane = planes.plane(k);
+            if ((pa < plane && plane < qa) || (qa < plane && plane < pa)) {
+                const Vec3 x = plane_crossing(p, q, axis, plane);
+                piece[k - 1].grow(x);
+                piece[k].grow(x);
+            }
+        }
     }
-    bins.box[last].grow(polygon_bounds_within(parts[rest], box));
+    for (int j = first; j <= last; ++j) bins.box[j].grow(clamped(piece[j], box));
 }
 
 }  // namespace
 
-SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aabb& node_box, const MeshView& mesh) {
+SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aabb& node_box,
+                                const Triangle* triangles) {
     const int num_bins = std::min(kSpatialBins, std::max(kMinSpatialBins, 2 * n));
     std::array<AxisBins, 3> bins;
     std::array<BinPlanes, 3> planes;
@@ -87,9 +113,9 @@ SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aa
         bins[axis].box.fill(Aabb::empty());
         bins[axis].enter.fill(0);
         bins[axis].exit.fill(0);
-        planes[axis] = {axis_of(node_box.lo, axis), axis_of(node_box.hi, axis) - axis_of(node_box.lo, axis),
-                        num_bins};
-        usable[axis] = planes[axis].extent > 0;
+        const float extent = axis_of(node_box.hi, axis) - axis_of(node_box.lo, axis);
+        usable[axis] = extent > 0;
+        if (usable[axis]) planes[axis] = BinPlanes(axis_of(node_box.lo, axis), extent, num_bins);
     }
     for (std::int32_t i = 0; i < n; ++i) {
         const Aabb& box = items[i].box;
@@ -108,7 +134,7 @@ SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aa
                 continue;
             }
             if (!clipped) {
-                poly = reference_polygon(mesh, items[i]);
+                poly = reference_polygon(triangles, items[i]);
                 clipped = true;
             }
             chop_into_bins(poly, box, axis, planes[axis], first, last, bins[axis]);
@@ -149,9 +175,9 @@ SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aa
     return best;
 }
 
-void split_reference(const MeshView& mesh, const SweepItem& item, int axis, float position, Aabb& below,
+void split_reference(const Triangle* triangles, const SweepItem& item, int axis, float position, Aabb& below,
                      Aabb& above) {
-    const ConvexPolygon poly = reference_polygon(mesh, item);
+    const ConvexPolygon poly = reference_polygon(triangles, item);
     if (poly.n == 0) {
         below = slab_of(item.box, axis, axis_of(item.box.lo, axis), position);
         above = slab_of(item.box, axis, position, axis_of(item.box.hi, axis));
@@ -161,6 +187,15 @@ void split_reference(const MeshView& mesh, const SweepItem& item, int axis, floa
     split_polygon(poly, axis, position, lo_part, hi_part);
     below = polygon_bounds_within(lo_part, item.box);
     above = polygon_bounds_within(hi_part, item.box);
+}
+
+std::vector<Triangle> triangle_corners(const MeshView& mesh, int threads) {
+    const std::int64_t m = static_cast<std::int64_t>(mesh.num_faces);
+    std::vector<Triangle> out(mesh.num_faces);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int64_t f = 0; f < m; ++f)
+        out[f] = {mesh.vertex(mesh.index(f, 0)), mesh.vertex(mesh.index(f, 1)), mesh.vertex(mesh.index(f, 2))};
+    return out;
 }
 
 }  // namespace trbvh::cpu

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "reference/object_split_sweep.hpp"
 #include "trbvh/mesh.hpp"
@@ -17,6 +18,13 @@ namespace trbvh::cpu {
 constexpr int kSpatialBins = 64;
 constexpr int kMinSpatialBins = 8;
 
+/// A triangle's corners, gathered once per build so that clipping reads them from one place.
+struct Triangle {
+    Vec3 a, b, c;
+};
+
+std::vector<Triangle> triangle_corners(const MeshView& mesh, int threads);
+
 struct SpatialSplit {
     bool found = false;
     int axis = 0;
@@ -25,12 +33,13 @@ struct SpatialSplit {
 };
 
 /// The best bin plane over all axes for a node of n items whose boxes make up `node_box`; items carry
-/// triangle ids of `mesh`. Only planes with references on both sides count. Ties go to the lowest axis,
+/// ids into `triangles`. Only planes with references on both sides count. Ties go to the lowest axis,
 /// then the lowest plane.
-SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aabb& node_box, const MeshView& mesh);
+SpatialSplit find_spatial_split(const SweepItem* items, std::int32_t n, const Aabb& node_box,
+                                const Triangle* triangles);
 
 /// The boxes of the parts of a reference below and above x[axis] = position (either may be empty).
-void split_reference(const MeshView& mesh, const SweepItem& item, int axis, float position, Aabb& below,
+void split_reference(const Triangle* triangles, const SweepItem& item, int axis, float position, Aabb& below,
                      Aabb& above);
 
 }  // namespace trbvh::cpu
