@@ -31,7 +31,6 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
         refs = cpu::presplit(mesh, refs, config.split_budget, threads);
         timer.lap("presplit");
     }
-    out.num_split_references = refs.size();
     cpu::BinaryTree tree;
     switch (config.builder) {
         case Builder::Lbvh:
@@ -49,6 +48,7 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
             cpu::build_sbvh_tree(mesh, refs, config, threads, tree, timer);
             break;
     }
+    out.num_split_references = refs.size();  // SBVH's own references replace the triangles'
     cpu::leaf_collapse(tree, refs, config.sah, out, threads);
     timer.lap("collapse");
     out.trace = cpu::make_trace_copy(out, mesh, threads);
