@@ -54,7 +54,7 @@ if(TRBVH_CUDA_ENABLED)
   target_include_directories(trbvh_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cuda
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   target_link_libraries(trbvh_cuda PUBLIC trbvh CUDA::cudart_static)
-  target_compile_options(trbvh_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-fmad=false --expt-relaxed-constexpr>)
+  target_compile_options(trbvh_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-fmad=false -Xcompiler=-ffp-contract=off --expt-relaxed-constexpr>)
   target_compile_definitions(trbvh_cuda PUBLIC TRBVH_HAS_CUDA=1)
   message(STATUS "trbvh: CUDA backend enabled for architectures ${CMAKE_CUDA_ARCHITECTURES}")
 endif()

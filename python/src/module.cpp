@@ -6,6 +6,7 @@ PYBIND11_MODULE(_core, m) {
     trbvh::python::bind_build(m);
     trbvh::python::bind_core_math(m);
     trbvh::python::bind_build_info(m);
+    trbvh::python::bind_cuda(m);
     trbvh::python::bind_presplit(m);
     trbvh::python::bind_treelet(m);
     trbvh::python::bind_trace(m);

@@ -5,9 +5,10 @@ from . import _core, rays
 from .bvh import BUILDERS, Bvh, build
 from .demo import demo_scene
 from .hits import Hits
+from .info import build_info, cuda_available
 from .mesh import Mesh, load_mesh
 from .treelet import optimal_treelet
 
 __version__ = "0.1.0"
 
-__all__ = ["BUILDERS", "Bvh", "Hits", "Mesh", "build", "demo_scene", "load_mesh", "optimal_treelet", "rays", "_core"]
+__all__ = ["BUILDERS", "Bvh", "Hits", "Mesh", "build", "build_info", "cuda_available", "demo_scene", "load_mesh", "optimal_treelet", "rays", "_core"]

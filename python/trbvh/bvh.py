@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core, _validate
+from . import _core, _cuda, _validate
 from .hits import Hits, ray_arrays
 
 BUILDERS = ("trbvh", "lbvh", "sweep_sah", "sbvh")
+DEVICES = ("cpu", "cuda")
 
 
 class Bvh:
@@ -81,7 +82,9 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     """Build a BVH over a triangle mesh.
 
     vertices: (V, 3) floating array; faces: (F, 3) integer array of vertex indices.
-    builder: one of trbvh.BUILDERS. device: "cpu".
+    builder: one of trbvh.BUILDERS. device: "cpu", or "cuda" for the whole build on the GPU (builders trbvh and
+    lbvh; the same arrays as on the CPU, bit for bit; vertices/faces may then be CuPy/PyTorch/DLPack device arrays,
+    read in place, and the Bvh stays in device memory until to_numpy()).
     treelet_size, rounds, gamma, gamma_growth: treelet optimization (paper §4; n = 7, 3 rounds, γ = 7 doubled).
     split_budget: β of §5, at most floor(β·F) extra references. threads: CPU threads, None for all.
     ci, ct: SAH constants of Eq. 1 and 2.
@@ -92,8 +95,12 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
         raise TypeError(f"builder: expected a str, got {type(builder).__name__}")
     if builder not in BUILDERS:
         raise ValueError(f"builder: unknown builder {builder!r} (available: {', '.join(BUILDERS)})")
-    if device != "cpu":
-        raise ValueError(f"device: unknown device {device!r} (available: 'cpu')")
+    if device not in DEVICES:
+        raise ValueError(f"device: unknown device {device!r} (available: {', '.join(map(repr, DEVICES))})")
+    if device == "cuda":
+        native, v, f = _cuda.build(vertices, faces, builder=builder, treelet_size=treelet_size, rounds=rounds,
+                                   gamma=gamma, gamma_growth=gamma_growth, split_budget=split_budget, ci=ci, ct=ct)
+        return Bvh(native, v, f)
     v = _validate.vertices(vertices)
     f = _validate.faces(faces, v.shape[0])
     native = _core.build(v, f, builder, int(treelet_size), int(rounds), int(gamma), int(gamma_growth),

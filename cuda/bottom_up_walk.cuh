@@ -1,0 +1,19 @@
+// The parallel bottom-up traversal of Karras 2012 §4 (used in §3.1 and §4.6 of the paper): one walk per
+// leaf towards the root; an atomic counter per internal node stops the first walk to arrive and lets the
+// second continue, so a node is visited after its whole subtree and exactly once.
+#pragma once
+
+#include <cuda/atomic>
+
+#include <cstdint>
+
+namespace trbvh::cuda {
+
+/// Counts an arrival at internal node `node`; true for the second one, which goes on to visit it.
+/// Acquire-release ordering makes the first walk's writes below `node` visible to the second.
+__device__ __forceinline__ bool second_arrival(std::uint32_t* arrivals, std::int32_t node) {
+    ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_device> counter(arrivals[node]);
+    return counter.fetch_add(1u, ::cuda::memory_order_acq_rel) != 0u;
+}
+
+}  // namespace trbvh::cuda

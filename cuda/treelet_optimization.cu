@@ -1,0 +1,101 @@
+#include <algorithm>
+#include <cstdint>
+
+#include "bottom_up_walk.cuh"
+#include "cuda_check.hpp"
+#include "cuda_warp.cuh"
+#include "launch.cuh"
+#include "stream.hpp"
+#include "treelet_optimization.cuh"
+#include "trbvh/core/treelet.hpp"
+
+namespace trbvh::cuda {
+
+namespace {
+
+constexpr int kWarpsPerBlock = kBlockSize / kWarpWidth;
+static_assert(sizeof(SubsetSchedule) % 4 == 0 && alignof(SubsetSchedule) <= 4, "copied as 32-bit words");
+
+TreeArrays tree_arrays(const TreeView& t) {
+    return {t.left, t.right, t.parent, t.box, t.area, t.count, t.cost, t.m - 1};
+}
+
+/// One round: thread k walks up from leaf k. `n` is a template parameter so that the treelet code's
+/// loops over leaves unroll and its small arrays stay in registers.
+template <int N>
+__global__ void __launch_bounds__(kBlockSize) treelet_round(TreeArrays t, std::int32_t m, SahParams sah,
+                                                            std::int32_t min_count, SubsetSchedule schedule_in,
+                                                            std::uint32_t* arrivals) {
+    // The schedule in shared memory (raw storage: a __shared__ object cannot run its initializers).
+    __shared__ std::uint32_t schedule_words[sizeof(SubsetSchedule) / 4];
+    __shared__ TreeletScratch scratch[kWarpsPerBlock];
+    for (int i = threadIdx.x; i < static_cast<int>(sizeof(SubsetSchedule) / 4); i += blockDim.x)
+        schedule_words[i] = reinterpret_cast<const std::uint32_t*>(&schedule_in)[i];
+    __syncthreads();
+    const SubsetSchedule& schedule = *reinterpret_cast<const SubsetSchedule*>(schedule_words);
+
+    CudaWarp warp;
+    TreeletScratch& sc = scratch[threadIdx.x / kWarpWidth];
+    const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    // The node this lane's walk visits next; -1 once the walk has ended.
+    std::int32_t p = k < m ? t.parent[t.num_internal + k] : -1;
+    while (__any_sync(kFullMask, p >= 0)) {
+        bool root = false;
+        if (p >= 0) {
+            if (second_arrival(arrivals, p)) {
+                const std::int32_t l = t.left[p], r = t.right[p];
+                t.cost[p] = subtree_cost(sah, t.area[p], t.count[p], t.cost[l], t.cost[r]);
+                root = t.count[p] >= min_count;
+            } else {
+                p = -1;
+            }
+        }
+        // Switch from per-thread traversal to per-warp optimization (§4.6).
+        std::uint32_t roots = __ballot_sync(kFullMask, root);
+        warp.sync();
+        while (roots != 0) {
+            const int src = lowest_lane(roots);
+            roots &= roots - 1u;
+            const std::int32_t treelet_root = __shfl_sync(kFullMask, p, src);
+            restructure_treelet(warp, t, treelet_root, N, schedule, sah, sc);
+            warp.sync();
+        }
+        if (p >= 0) p = t.parent[p];
+    }
+}
+
+template <int N>
+void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_count, const SubsetSchedule& schedule,
+                  std::uint32_t* arrivals) {
+    treelet_round<N><<<blocks_for(static_cast<std::size_t>(tree.m)), kBlockSize, 0, backend_stream()>>>(
+        tree_arrays(tree), tree.m, sah, min_count, schedule, arrivals);
+    check_launch("treelet_round");
+}
+
+}  // namespace
+
+void optimize_treelets(const TreeView& tree, const BuildConfig& config) {
+    const int n = config.treelet_size;
+    SubsetSchedule schedule;
+    make_subset_schedule(n, kWarpWidth, schedule);
+    DeviceBuffer<std::uint32_t> arrivals(tree.m > 1 ? tree.m - 1 : 1, "treelet counters");
+    // N(root) is the number of references, known here: rounds whose γ exceeds it have no treelet.
+    const std::int64_t references = tree.m;
+    std::int64_t gamma = config.gamma;
+    for (int round = 0; round < config.rounds; ++round) {
+        if (references < gamma) break;
+        check(cudaMemsetAsync(arrivals.data(), 0, arrivals.bytes(), backend_stream()), "treelet counters");
+        const auto min_count = static_cast<std::int32_t>(gamma);
+        switch (n) {
+            case 3: launch_round<3>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            case 4: launch_round<4>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            case 5: launch_round<5>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            case 6: launch_round<6>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            case 7: launch_round<7>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            default: launch_round<8>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+        }
+        gamma = std::min<std::int64_t>(gamma * config.gamma_growth, INT32_MAX);
+    }
+}
+
+}  // namespace trbvh::cuda

@@ -1,0 +1,98 @@
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "cuda_check.hpp"
+#include "launch.cuh"
+#include "stream.hpp"
+#include "validate_device_mesh.cuh"
+
+namespace trbvh::cuda {
+
+namespace {
+
+using Row = unsigned long long;
+constexpr Row kNoRow = ~0ull;
+
+__global__ void find_first_bad_rows(const float* vertices, Row num_vertices, const std::uint32_t* faces,
+                                    Row num_faces, Row* first_bad) {
+    const Row i = blockIdx.x * static_cast<Row>(blockDim.x) + threadIdx.x;
+    if (i < num_vertices) {
+        const float* p = vertices + 3 * i;
+        if (!(isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]))) atomicMin(&first_bad[0], i);
+    }
+    if (i < num_faces) {
+        const std::uint32_t* f = faces + 3 * i;
+        if (f[0] >= num_vertices || f[1] >= num_vertices || f[2] >= num_vertices) atomicMin(&first_bad[1], i);
+    }
+}
+
+template <class T>
+void copy_row(T* dst, const T* src, Row row) {
+    check(cudaMemcpyAsync(dst, src + 3 * row, 3 * sizeof(T), cudaMemcpyDeviceToHost, backend_stream()),
+          "reading a bad input row");
+    synchronize("reading a bad input row");
+}
+
+/// Refuses an address that kernels of the current device cannot read (pageable host memory, another
+/// device's memory): reading it would fault and leave the CUDA context unusable.
+void require_device_readable(const void* p, std::size_t rows, const char* name) {
+    if (rows == 0) return;
+    cudaPointerAttributes attr;
+    const cudaError_t err = cudaPointerGetAttributes(&attr, p);
+    if (err != cudaSuccess) {
+        cudaGetLastError();
+        throw std::invalid_argument(std::string(name) + ": not a CUDA device address");
+    }
+    int device = 0;
+    check(cudaGetDevice(&device), "cudaGetDevice");
+    if (attr.type == cudaMemoryTypeUnregistered)
+        throw std::invalid_argument(std::string(name) + ": the address is host memory, not device memory");
+    if (attr.type == cudaMemoryTypeDevice && attr.device != device)
+        throw std::invalid_argument(std::string(name) + ": the array lives on CUDA device " +
+                                    std::to_string(attr.device) + ", the build runs on device " +
+                                    std::to_string(device));
+}
+
+}  // namespace
+
+void validate_device_mesh(const DeviceMeshView& mesh) {
+    if (mesh.num_faces > 0 && mesh.num_faces >= static_cast<std::size_t>(INT32_MAX / 2))
+        throw std::invalid_argument("faces: " + std::to_string(mesh.num_faces) +
+                                    " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
+    require_device_readable(mesh.vertices, mesh.num_vertices, "vertices");
+    require_device_readable(mesh.faces, mesh.num_faces, "faces");
+    const Row rows = mesh.num_vertices > mesh.num_faces ? mesh.num_vertices : mesh.num_faces;
+    if (rows == 0) return;
+    DeviceBuffer<Row> first_bad(2, "input validation");
+    check(cudaMemsetAsync(first_bad.data(), 0xff, first_bad.bytes(), backend_stream()), "input validation");
+    find_first_bad_rows<<<blocks_for(rows), kBlockSize, 0, backend_stream()>>>(
+        mesh.vertices, mesh.num_vertices, mesh.faces, mesh.num_faces, first_bad.data());
+    check_launch("find_first_bad_rows");
+    Row bad[2];
+    check(cudaMemcpyAsync(bad, first_bad.data(), sizeof(bad), cudaMemcpyDeviceToHost, backend_stream()),
+          "input validation");
+    synchronize("input validation");
+    if (bad[0] != kNoRow) {
+        float p[3];
+        copy_row(p, mesh.vertices, bad[0]);
+        throw std::invalid_argument("vertices: row " + std::to_string(bad[0]) + " is not finite (" +
+                                    std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " +
+                                    std::to_string(p[2]) + ")");
+    }
+    if (bad[1] != kNoRow) {
+        std::uint32_t f[3];
+        copy_row(f, mesh.faces, bad[1]);
+        const std::uint64_t limit = mesh.num_vertices;
+        const int col = f[0] >= limit ? 0 : (f[1] >= limit ? 1 : 2);
+        const bool negative = mesh.signed_faces && static_cast<std::int32_t>(f[col]) < 0;
+        const std::string value =
+            mesh.signed_faces ? std::to_string(static_cast<std::int32_t>(f[col])) : std::to_string(f[col]);
+        throw std::invalid_argument("faces: row " + std::to_string(bad[1]) + " has " +
+                                    (negative ? "negative index " : "index ") + value +
+                                    (negative ? "" : " out of range for " + std::to_string(mesh.num_vertices) +
+                                                         " vertices"));
+    }
+}
+
+}  // namespace trbvh::cuda
