@@ -151,6 +151,24 @@ def test_pieces_are_bounds_of_the_clipped_triangle_not_of_the_clipped_box():
     assert below[1, 1] == 1
 
 
+def test_pieces_too_thin_to_cut_leave_the_rest_of_the_budget_unused():
+    """Two triangles a few float steps wide (at 1e6, where a step is 1/16): their pieces soon cannot be cut, so
+    most of a budget of 20 splits stays unused; what was cut stays inside and covers each triangle."""
+    u = np.float32(0.0625)
+    base = np.array([[0, 0, 0], [4, 0, 0], [0, 4, 1]], dtype=np.float32) * u + np.float32(1e6)
+    v = np.vstack([base, base + 8 * u])
+    f = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int32)
+    boxes, prims = presplit_references(v, f, 10.0)
+    assert 2 < len(prims) < 22
+    assert np.all(np.diff(prims) >= 0)
+    lo, hi = triangle_boxes(v, f)
+    assert np.all(boxes[:, 0] >= lo[prims]) and np.all(boxes[:, 1] <= hi[prims])
+    for t in range(2):
+        mine = boxes[prims == t]
+        for corner in v[f[t]]:
+            assert np.any(np.all((mine[:, 0] <= corner) & (corner <= mine[:, 1]), axis=1))
+
+
 @pytest.mark.parametrize("builder", BUILDERS_WITH_PRESPLIT)
 def test_zero_budget_gives_the_unsplit_bvh(builder):
     v, f = scene_arrays("sponza")

@@ -128,7 +128,8 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     out.prim.resize(static_cast<std::size_t>(slots));
     out.morton_bounds = grid_bounds;
     std::vector<std::int64_t> emitted(static_cast<std::size_t>(m));
-#pragma omp parallel num_threads(threads)
+    bool short_of_slots = false;
+#pragma omp parallel num_threads(threads) reduction(|| : short_of_slots)
     {
         std::vector<SplitTask> stack;
 #pragma omp for schedule(dynamic, 1024)
@@ -158,14 +159,15 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
                 ++pos;
             }
             emitted[t] = pos - offset[t];
+            short_of_slots = short_of_slots || pos < offset[t + 1];
         }
     }
+    if (!short_of_slots) return out;
 
     // Pieces too thin to cut left slots unused: close the gaps, keeping the order.
     std::vector<std::int64_t> packed(static_cast<std::size_t>(m) + 1);
     packed[0] = 0;
     for (std::int64_t t = 0; t < m; ++t) packed[t + 1] = packed[t] + emitted[t];
-    if (packed[m] == slots) return out;
     References dense;
     dense.box.resize(static_cast<std::size_t>(packed[m]));
     dense.prim.resize(static_cast<std::size_t>(packed[m]));
