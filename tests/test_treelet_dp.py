@@ -79,7 +79,7 @@ def test_all_trees_enumerates_double_factorial_many_distinct_trees(n):
 
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7])
-def test_optimal_cost_equals_brute_force_over_every_tree(n):
+def test_optimal_cost_equals_a_float64_brute_force_over_every_tree(n):
     rng = np.random.default_rng(100 + n)
     trees = all_trees(n)
     for trial in range(4 if n < 7 else 2):
@@ -88,6 +88,36 @@ def test_optimal_cost_equals_brute_force_over_every_tree(n):
         c, topology = trbvh.optimal_treelet(lo, hi, cost, count, CI, CT)
         assert c == pytest.approx(brute, rel=2e-6)
         assert tree_cost(topology, lo, hi, cost, count)[0] == pytest.approx(brute, rel=2e-6)
+
+
+def tree_cost_float32(tree, lo, hi, cost, count):
+    """Eq. 2 of a tree in float32, evaluated the way the builder does: the subtree holding the lowest leaf on
+    the right, (Ci·A + C(left)) + C(right), the collapse Ct·A·N winning ties. Returns (C, leaves, lo, hi)."""
+    f32 = np.float32
+    if isinstance(tree, int):
+        return cost[tree], frozenset([tree]), lo[tree], hi[tree]
+    a, b = (tree_cost_float32(t, lo, hi, cost, count) for t in tree)
+    if min(a[1]) < min(b[1]):
+        a, b = b, a
+    leaves = a[1] | b[1]
+    b_lo, b_hi = np.minimum(a[2], b[2]), np.maximum(a[3], b[3])
+    dx, dy, dz = (b_hi - b_lo).astype(f32)
+    area = (dx * dy + dy * dz) + dz * dx
+    n = f32(sum(int(count[i]) for i in leaves))
+    inner = (f32(CI) * area + a[0]) + b[0]
+    leaf = (f32(CT) * area) * n
+    return (leaf if leaf <= inner else inner), leaves, b_lo, b_hi
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+def test_optimal_cost_is_the_exact_float32_minimum_over_every_tree(n):
+    rng = np.random.default_rng(200 + n)
+    trees = all_trees(n)
+    for trial in range(3):
+        lo, hi, cost, count = random_treelet(rng, n, ties=trial == 1)
+        brute = min(tree_cost_float32(t, lo, hi, cost, count)[0] for t in trees)
+        c, _ = trbvh.optimal_treelet(lo, hi, cost, count, CI, CT)
+        assert np.float32(c) == brute
 
 
 def test_collapse_wins_when_leaves_are_cheaper_together():
@@ -115,14 +145,15 @@ def test_topology_is_nested_pairs_with_the_first_leaf_on_the_right():
     check(topology)
 
 
+@pytest.mark.parametrize("form", ["warp", "batch"])
 @pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7, 8])
-def test_warp_form_equals_one_thread_form_bit_for_bit(n):
+def test_warp_and_batched_forms_equal_the_one_thread_form_bit_for_bit(n, form):
     rng = np.random.default_rng(n)
     for trial in range(40):
         lo, hi, cost, count = random_treelet(rng, n, ties=trial % 2 == 1)
         one = _core.treelet_dp(lo, hi, cost, count, CI, CT, "one_thread")
-        warp = _core.treelet_dp(lo, hi, cost, count, CI, CT, "warp")
-        for a, b in zip(one, warp):
+        other = _core.treelet_dp(lo, hi, cost, count, CI, CT, form)
+        for a, b in zip(one, other):
             assert a.tobytes() == b.tobytes()
 
 

@@ -108,18 +108,20 @@ def test_same_arrays_at_one_and_two_threads():
     assert_arrays_equal(one, cached_build("sponza", "trbvh").to_numpy())
 
 
-def test_warp_form_rebuilds_the_same_tree_as_the_one_thread_form():
+def test_every_form_rebuilds_the_same_tree():
     mesh = load_scene("sibenik")
-    one = _core.optimized_tree(mesh.vertices, mesh.faces, form="one_thread")
-    assert_arrays_equal(one, _core.optimized_tree(mesh.vertices, mesh.faces, form="warp", threads=1))
-    assert_fitted(one)
+    batch = _core.optimized_tree(mesh.vertices, mesh.faces, form="batch")
+    assert_arrays_equal(batch, _core.optimized_tree(mesh.vertices, mesh.faces, form="one_thread"))
+    assert_arrays_equal(batch, _core.optimized_tree(mesh.vertices, mesh.faces, form="warp", threads=1))
+    assert_fitted(batch)
 
 
-@pytest.mark.parametrize("n", [7, 8])
-def test_warp_form_equals_one_thread_form_on_random_triangles(n):
+@pytest.mark.parametrize("n", [3, 7, 8])
+def test_every_form_rebuilds_the_same_tree_on_random_triangles(n):
     v, f = random_mesh(4000, seed=10 + n, size=2.0)
-    one = _core.optimized_tree(v, f, treelet_size=n, gamma=n, rounds=2)
-    assert_arrays_equal(one, _core.optimized_tree(v, f, treelet_size=n, gamma=n, rounds=2, form="warp"))
+    batch = _core.optimized_tree(v, f, treelet_size=n, gamma=n, rounds=2)
+    for form in ("one_thread", "warp"):
+        assert_arrays_equal(batch, _core.optimized_tree(v, f, treelet_size=n, gamma=n, rounds=2, form=form))
 
 
 def test_trbvh_is_the_default_builder():

@@ -7,12 +7,14 @@
 #include <pybind11/stl.h>
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "bindings.hpp"
 #include "cpu/lbvh_builder.hpp"
 #include "cpu/parallel.hpp"
+#include "cpu/treelet_batch_dp.hpp"
 #include "cpu/treelet_optimization.hpp"
 #include "cpu/triangle_references.hpp"
 #include "trbvh/core/treelet.hpp"
@@ -28,12 +30,14 @@ using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>
 using IntArray = py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>;
 
 cpu::TreeletForm parse_form(const std::string& form) {
+    if (form == "batch") return cpu::TreeletForm::Batched;
     if (form == "one_thread") return cpu::TreeletForm::OneThread;
     if (form == "warp") return cpu::TreeletForm::EmulatedWarp;
-    throw std::invalid_argument("form: expected 'one_thread' or 'warp', got '" + form + "'");
+    throw std::invalid_argument("form: expected 'batch', 'one_thread' or 'warp', got '" + form + "'");
 }
 
-/// c_opt, p_opt and N of every subset (index 0 and the p_opt of single leaves are 0).
+/// c_opt, p_opt and N of every subset (index 0 and the p_opt of single leaves are 0). The batched form runs
+/// the treelet in lane 0 beside lanes of zeros.
 py::tuple treelet_dp(const FloatArray& lo, const FloatArray& hi, const FloatArray& leaf_cost,
                      const IntArray& leaf_count, float ci, float ct, const std::string& form) {
     const py::ssize_t n = lo.ndim() == 2 ? lo.shape(0) : -1;
@@ -58,6 +62,21 @@ py::tuple treelet_dp(const FloatArray& lo, const FloatArray& hi, const FloatArra
     TreeletScratch sc{};
     if (which == cpu::TreeletForm::OneThread) {
         optimize_treelet_dp(box, cost, count, leaves, sah, sc);
+    } else if (which == cpu::TreeletForm::Batched) {
+        auto batch = std::make_unique<cpu::TreeletBatch>();
+        for (int i = 0; i < leaves; ++i) batch->set_leaf(0, i, box[i], cost[i], count[i]);
+        cpu::optimize_treelet_batch(*batch, leaves, sah);
+        const cpu::TreeletBatchLane lane0{*batch, 0, sah};
+        for (std::uint32_t s = 3; s < (1u << leaves); ++s) {
+            if ((s & (s - 1)) == 0) continue;
+            sc.cost[s] = lane0.cost_of(s);
+            sc.count[s] = lane0.count_of(s);
+            sc.partition[s] = static_cast<std::uint8_t>(lane0.partition_of(s));
+        }
+        for (int i = 0; i < leaves; ++i) {
+            sc.cost[1 << i] = cost[i];
+            sc.count[1 << i] = count[i];
+        }
     } else {
         EmulatedWarp w;
         EmulatedWarp::Lanes<Aabb> box_lanes{};
@@ -156,14 +175,14 @@ py::dict optimized_tree(const FloatArray& vertices, const IntArray& faces, int t
 void bind_treelet(py::module_& m) {
     m.def("treelet_dp", &treelet_dp, py::arg("lo"), py::arg("hi"), py::arg("leaf_cost"), py::arg("leaf_count"),
           py::arg("ci") = 1.2f, py::arg("ct") = 1.0f, py::arg("form") = "one_thread",
-          "The DP of Alg. 2/3 (paper §4.3) on n = 2..8 treelet leaves, in the one-thread or the emulated-warp\n"
-          "form: (c_opt (2^n,) float32, p_opt (2^n,) uint8, N (2^n,) int32) indexed by leaf subset bitmask.");
+          "The DP of Alg. 2/3 (paper §4.3) on n = 2..8 treelet leaves in one form ('one_thread', 'warp' or\n"
+          "'batch'): (c_opt (2^n,) float32, p_opt (2^n,) uint8, N (2^n,) int32) indexed by leaf subset bitmask.");
     m.def("subset_schedule", &subset_schedule, py::arg("n"), py::arg("width") = kWarpWidth,
           "The §4.5 schedule of subset sizes 2..n-2 for `width` lanes: one list of 32 lane entries per round,\n"
           "each a subset bitmask or 0 for an idle lane.");
     m.def("optimized_tree", &optimized_tree, py::arg("vertices"), py::arg("faces"), py::arg("treelet_size") = 7,
           py::arg("rounds") = 3, py::arg("gamma") = 7, py::arg("gamma_growth") = 2, py::arg("threads") = 0,
-          py::arg("form") = "one_thread",
+          py::arg("form") = "batch",
           "The intermediate tree (one reference per leaf) after LBVH and the §4.6 optimization rounds:\n"
           "left, right (m-1,), parent, area, count, cost (2m-1,), box (2m-1, 2, 3); leaves from m-1 on.");
 }

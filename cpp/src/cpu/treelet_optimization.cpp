@@ -1,11 +1,13 @@
 #include "cpu/treelet_optimization.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
-#include "cpu/bottom_up_traversal.hpp"
 #include "cpu/parallel.hpp"
+#include "cpu/treelet_batch_dp.hpp"
 #include "trbvh/core/treelet.hpp"
 
 namespace trbvh::cpu {
@@ -17,42 +19,107 @@ TreeArrays tree_arrays(BinaryTree& tree) {
             tree.count.data(), tree.cost.data(), tree.num_internal()};
 }
 
-int thread_index() {
-#ifdef _OPENMP
-    return omp_get_thread_num();
-#else
-    return 0;
-#endif
-}
+/// One thread's treelet machinery, allocated once per round.
+struct TreeletWorker {
+    TreeArrays tree;
+    int n;
+    SahParams sah;
+    TreeletForm form;
+    const SubsetSchedule* schedule;
+    TreeletScratch scratch{};
+    TreeletBatch batch{};
+    TreeletFormation formation[kTreeletBatch];
+    Aabb leaf_box[kTreeletBatch][kMaxTreeletLeaves];
+
+    /// Restructures the treelets under `roots` (pairwise disjoint, children done), after refreshing each
+    /// root's C(n) from its children.
+    void restructure(const std::int32_t* roots, int k) {
+        for (int j = 0; j < k; ++j) {
+            const std::int32_t v = roots[j];
+            tree.cost[v] = subtree_cost(sah, tree.area[v], tree.count[v], tree.cost[tree.left[v]],
+                                        tree.cost[tree.right[v]]);
+        }
+        if (form == TreeletForm::OneThread) {
+            for (int j = 0; j < k; ++j) restructure_treelet(tree, roots[j], n, sah, scratch);
+        } else if (form == TreeletForm::EmulatedWarp) {
+            EmulatedWarp warp;
+            for (int j = 0; j < k; ++j) restructure_treelet(warp, tree, roots[j], n, *schedule, sah, scratch);
+        } else {
+            restructure_batch(roots, k);
+        }
+    }
+
+    /// Formation runs step by step across the batch, so that the memory reads of different treelets,
+    /// which do not depend on each other, overlap.
+    void restructure_batch(const std::int32_t* roots, int k) {
+        for (int lane = 0; lane < k; ++lane) begin_treelet(tree, roots[lane], formation[lane]);
+        for (int leaves = 2; leaves < n; ++leaves)
+            for (int lane = 0; lane < k; ++lane) grow_treelet(tree, formation[lane]);
+        for (int lane = 0; lane < k; ++lane) {
+            for (int i = 0; i < n; ++i) {
+                const std::int32_t leaf = formation[lane].nodes.leaf[i];
+                leaf_box[lane][i] = tree.box[leaf];
+                batch.set_leaf(lane, i, tree.box[leaf], tree.cost[leaf], tree.count[leaf]);
+            }
+        }
+        optimize_treelet_batch(batch, n, sah);
+        const std::uint32_t full = (1u << n) - 1u;
+        for (int lane = 0; lane < k; ++lane) {
+            if (!(batch.cost[full][lane] < tree.cost[roots[lane]])) continue;  // §4.5: no improvement
+            const TreeletBatchLane dp{batch, lane, sah};
+            TreeletTopology topology;
+            reconstruct_treelet(dp, formation[lane].nodes, n, topology);
+            write_treelet(tree, formation[lane].nodes, leaf_box[lane], topology, dp, n);
+        }
+    }
+};
 
 }  // namespace
 
 void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads, TreeletForm form) {
-    const int n = config.treelet_size;
-    const SahParams sah = config.sah;
+    const std::int32_t m = tree.num_leaves;
+    if (m < 2) return;
     const TreeArrays nodes = tree_arrays(tree);
     SubsetSchedule schedule;
-    make_subset_schedule(n, kWarpWidth, schedule);
-    std::vector<TreeletScratch> scratch(static_cast<std::size_t>(threads));
+    make_subset_schedule(config.treelet_size, kWarpWidth, schedule);
+    // arrivals[v]: how many children of treelet root v are done (below γ counts as done from the start).
+    std::unique_ptr<std::atomic<std::uint8_t>[]> arrivals(new std::atomic<std::uint8_t>[m - 1]);
     std::int64_t gamma = config.gamma;
     for (int round = 0; round < config.rounds; ++round) {
         // γ only grows, so once the root is too small no later round has a treelet either.
-        if (tree.num_leaves == 0 || tree.count[0] < gamma) break;
+        if (nodes.count[0] < gamma) break;
         const std::int32_t min_count = static_cast<std::int32_t>(gamma);
-        bottom_up_traversal(
-            tree, threads, [](std::int32_t, std::int32_t) {},
-            [&](std::int32_t node) {
-                const std::int32_t l = nodes.left[node], r = nodes.right[node];
-                nodes.cost[node] = subtree_cost(sah, nodes.area[node], nodes.count[node], nodes.cost[l], nodes.cost[r]);
-                if (nodes.count[node] < min_count) return;
-                TreeletScratch& sc = scratch[static_cast<std::size_t>(thread_index())];
-                if (form == TreeletForm::OneThread) {
-                    restructure_treelet(nodes, node, n, sah, sc);
-                } else {
-                    EmulatedWarp warp;
-                    restructure_treelet(warp, nodes, node, n, schedule, sah, sc);
+#pragma omp parallel num_threads(threads)
+        {
+            auto worker = std::make_unique<TreeletWorker>();
+            worker->tree = nodes;
+            worker->n = config.treelet_size;
+            worker->sah = config.sah;
+            worker->form = form;
+            worker->schedule = &schedule;
+            std::vector<std::int32_t> ready;
+#pragma omp for schedule(static)
+            for (std::int32_t v = 0; v < m - 1; ++v) {
+                if (nodes.count[v] < min_count) continue;
+                const int done = (nodes.count[nodes.left[v]] < min_count) + (nodes.count[nodes.right[v]] < min_count);
+                arrivals[v].store(static_cast<std::uint8_t>(done), std::memory_order_relaxed);
+                if (done == 2) ready.push_back(v);
+            }
+            // (the implicit barrier of the loop above: every counter is set before any walk starts)
+            while (!ready.empty()) {
+                const int k = static_cast<int>(std::min<std::size_t>(ready.size(), kTreeletBatch));
+                std::int32_t roots[kTreeletBatch];
+                std::copy(ready.end() - k, ready.end(), roots);
+                ready.resize(ready.size() - static_cast<std::size_t>(k));
+                worker->restructure(roots, k);
+                // The walks go on: the second child to finish hands its parent to this thread.
+                for (int j = 0; j < k; ++j) {
+                    const std::int32_t parent = nodes.parent[roots[j]];
+                    if (parent >= 0 && arrivals[parent].fetch_add(1, std::memory_order_acq_rel) == 1)
+                        ready.push_back(parent);
                 }
-            });
+            }
+        }
         gamma = std::min<std::int64_t>(gamma * config.gamma_growth, INT32_MAX);
     }
 }

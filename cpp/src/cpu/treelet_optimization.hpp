@@ -1,12 +1,18 @@
-// Stage 5 (§4.6): rounds of treelet optimization over the intermediate tree. Each round is one parallel
-// bottom-up traversal (cpu/bottom_up_traversal.hpp); every node whose subtree holds at least γ references
-// becomes a treelet root and is restructured (core/treelet.hpp) once its whole subtree is done, every
-// other node only refreshes its C(n). γ is multiplied by gamma_growth after each round.
+// Stage 5 (§4.6): rounds of treelet optimization over the intermediate tree. Every node whose subtree holds
+// at least γ references is a treelet root; γ is multiplied by gamma_growth after each round.
 //
-// The result does not depend on the thread count or on which thread reaches a node first: a node is
-// processed only after all of its descendants, its treelet reads and writes nothing outside its own
-// subtree, and the set of treelet roots and their order along every path are fixed by the tree, so each
-// subtree's state when its root is processed is a function of the input alone.
+// A round is the parallel bottom-up traversal with atomic counters of §4.6 (Karras 2012, as in
+// cpu/bottom_up_traversal.hpp), restricted to the treelet roots: a node below γ has no treelet root under
+// it, so nothing under it changes during the round and its C(n) stays valid. The walks start at the roots
+// whose children are both below γ; a root is restructured (core/treelet.hpp) once both of its children
+// are done, after refreshing its own C(n). Roots that are ready at the same time have disjoint subtrees,
+// so each thread collects up to 8 of them and optimizes them together, one per SIMD lane
+// (cpu/treelet_batch_dp.hpp).
+//
+// The result does not depend on the thread count, on which thread reaches a node first, or on how roots
+// are grouped: a root is processed only after all roots below it, its treelet reads and writes nothing
+// outside its own subtree, and the set of roots and their order along every path are fixed by the tree,
+// so each subtree's state when its root is processed is a function of the input alone.
 #pragma once
 
 #include "cpu/binary_tree.hpp"
@@ -14,15 +20,16 @@
 
 namespace trbvh::cpu {
 
-/// Which form of core/treelet.hpp restructures the treelets; both give bit-identical trees.
+/// Which form of the treelet DP restructures the treelets; all give bit-identical trees.
 enum class TreeletForm {
-    OneThread,     ///< the one-thread DP (the faster on the CPU)
+    Batched,       ///< up to 8 treelets at once in SIMD lanes (the fastest on the CPU)
+    OneThread,     ///< core/treelet.hpp's one-thread form, one treelet at a time
     EmulatedWarp,  ///< the paper's warp form on a 32-lane emulation, the GPU code's oracle
 };
 
 /// Runs config.rounds rounds with treelets of config.treelet_size leaves. `tree` must be fitted (boxes,
 /// areas, N and C up to date, as bottom_up_fit leaves it) and stays so.
 void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
-                       TreeletForm form = TreeletForm::OneThread);
+                       TreeletForm form = TreeletForm::Batched);
 
 }  // namespace trbvh::cpu

@@ -5,14 +5,15 @@
 // Subsets of leaves are bitmasks s; for each s with two or more leaves the DP keeps
 //   c_opt[s]  = min(Ct·A(s)·N(s), Ci·A(s) + c_opt[p] + c_opt[s∖p]) over the partitions p (Eq. 2),
 //   p_opt[s]  = the best p: the leaves of s that go to the left subtree.
-// Alg. 3 never puts the lowest leaf of s into p, so mirror images are skipped. The inner loop minimises
-// c_opt[p] + c_opt[s∖p] and adds Ci·A(s) afterwards, as the paper does; the final cost is then evaluated
-// with the Eq. 2 helpers of sah.hpp in the order a refit of the new subtree uses ((Ci·A + C(left)) +
-// C(right)), so c_opt equals the C(n) the rebuilt nodes will store, bit for bit.
+// Alg. 3 never puts the lowest leaf of s into p, so mirror images are skipped. The paper leaves Ci·A(s) out
+// of the inner loop and adds it at the end; here the inner loop evaluates Eq. 2's internal case in full,
+// (Ci·A(s) + c_opt[p]) + c_opt[s∖p], in the order a refit of the new nodes uses (sah.hpp). In float
+// arithmetic the two can round differently; this way c_opt[s] is exactly the C(n) the rebuilt nodes will
+// store and the float minimum over all trees (rounding is monotone), for one more add per partition.
 //
 // Ties: among partitions of equal cost the numerically lowest p wins (the first one Alg. 3 meets), in
-// either form. Areas never come out as −0 (see Aabb::half_area: the three products cannot all be −0), so
-// the order in which subset boxes are merged changes no cost.
+// every form. Areas never come out as −0 (in Aabb::half_area the three products cannot all be −0), so the
+// order in which subset boxes are united changes no cost.
 #pragma once
 
 #include <cstdint>
@@ -29,6 +30,11 @@ struct TreeletScratch {
     float cost[1 << kMaxTreeletLeaves];                ///< A(s) until s is optimized, then c_opt[s] (§4.4)
     std::int32_t count[1 << kMaxTreeletLeaves];        ///< N(s), references under the leaves of s
     std::uint8_t partition[1 << kMaxTreeletLeaves];    ///< p_opt[s]
+
+    // The DP's results as reconstruction reads them (treelet_reconstruction.hpp).
+    TRBVH_HD std::uint32_t partition_of(std::uint32_t s) const { return partition[s]; }
+    TRBVH_HD float cost_of(std::uint32_t s) const { return cost[s]; }
+    TRBVH_HD std::int32_t count_of(std::uint32_t s) const { return count[s]; }
 };
 
 constexpr float kTreeletInfinity = __builtin_huge_valf();
@@ -39,27 +45,57 @@ TRBVH_HD std::uint32_t first_partition(std::uint32_t s) {
     return (0u - delta) & s;
 }
 
-/// Eq. 2 for subset s once its best partition is known; stores c_opt[s] over A(s) and p_opt[s].
-TRBVH_HD void finish_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s, std::uint32_t p) {
-    sc.cost[s] = subtree_cost(sah, sc.cost[s], sc.count[s], sc.cost[p], sc.cost[s ^ p]);
+/// Eq. 2 for subset s given the cost of its best internal node: the collapse into one leaf wins ties, as
+/// in subtree_cost(). Stores c_opt[s] over A(s) and p_opt[s].
+TRBVH_HD void finish_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s, float internal,
+                            std::uint32_t p) {
+    const float leaf = collapsed_cost(sah, sc.cost[s], sc.count[s]);
+    sc.cost[s] = leaf <= internal ? leaf : internal;
     sc.partition[s] = static_cast<std::uint8_t>(p);
 }
 
-/// Lines 13–21 of Alg. 2 for one subset, with Alg. 3 enumerating every partition.
-TRBVH_HD void optimize_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s) {
+/// Lines 14–17 of Alg. 2 with Alg. 3's enumeration: the partition p of s whose internal node costs least,
+/// the lowest p on ties, and that cost in `best`. c_opt(p) reads the optimal cost of subset p.
+template <class CostOf>
+TRBVH_HD std::uint32_t best_partition(const SahParams& sah, std::uint32_t s, float area, CostOf c_opt, float& best) {
     const std::uint32_t delta = (s - 1) & s;
     std::uint32_t p = (0u - delta) & s;
-    float best = kTreeletInfinity;
     std::uint32_t best_p = p;
+    best = kTreeletInfinity;
     do {
-        const float c = sc.cost[p] + sc.cost[s ^ p];
+        const float c = internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
         if (c < best) {
             best = c;
             best_p = p;
         }
         p = (p - delta) & s;
     } while (p != 0);
-    finish_subset(sc, sah, s, best_p);
+    return best_p;
+}
+
+/// The partition best_partition() returns, found again from its cost `best` alone: the first p whose
+/// internal node costs exactly `best`. That is the p best_partition() keeps (it replaces its pick only on a
+/// strictly lower cost), and when `best` is infinite it keeps the first partition, as here. Lets a DP that
+/// keeps only costs (cpu/treelet_batch_dp.hpp) recover p_opt for the few subsets a reconstruction needs.
+template <class CostOf>
+TRBVH_HD std::uint32_t partition_of_cost(const SahParams& sah, std::uint32_t s, float area, CostOf c_opt,
+                                         float best) {
+    const std::uint32_t delta = (s - 1) & s;
+    const std::uint32_t first = (0u - delta) & s;
+    if (!(best < kTreeletInfinity)) return first;
+    std::uint32_t p = first;
+    do {
+        if (internal_cost(sah, area, c_opt(p), c_opt(s ^ p)) == best) return p;
+        p = (p - delta) & s;
+    } while (p != 0);
+    return first;
+}
+
+/// Lines 13–21 of Alg. 2 for one subset.
+TRBVH_HD void optimize_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s) {
+    float best;
+    const std::uint32_t p = best_partition(sah, s, sc.cost[s], [&](std::uint32_t t) { return sc.cost[t]; }, best);
+    finish_subset(sc, sah, s, best, p);
 }
 
 /// Spreads the bits of x over the positions of `mask` (lowest bit of x to the lowest set bit of mask).
@@ -78,17 +114,19 @@ TRBVH_HD std::uint32_t deposit_bits(std::uint32_t x, std::uint32_t mask) {
 
 /// One lane's share of the partitions of s: p = deposit(x, δ) for x in [x_begin, x_end), x = 0 skipped;
 /// after the first, Alg. 3's step gives each next p.
-/// Returns the lowest-p minimum of c_opt[p] + c_opt[s∖p] in `best`/`best_p`, which start at
+/// Returns the lowest-p minimum of Eq. 2's internal case in `best`/`best_p`, which start at
 /// (∞, first partition) so that every lane agrees on the pick when all candidates are infinite.
-TRBVH_HD void best_partition_in_range(const TreeletScratch& sc, std::uint32_t s, std::uint32_t x_begin,
-                                      std::uint32_t x_end, float& best, std::uint32_t& best_p) {
+TRBVH_HD void best_partition_in_range(const TreeletScratch& sc, const SahParams& sah, std::uint32_t s,
+                                      std::uint32_t x_begin, std::uint32_t x_end, float& best,
+                                      std::uint32_t& best_p) {
     const std::uint32_t delta = (s - 1) & s;
+    const float area = sc.cost[s];
     best = kTreeletInfinity;
     best_p = first_partition(s);
     std::uint32_t p = deposit_bits(x_begin, delta);
     for (std::uint32_t x = x_begin; x < x_end; ++x, p = (p - delta) & s) {
         if (x == 0) continue;
-        const float c = sc.cost[p] + sc.cost[s ^ p];
+        const float c = internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]);
         if (c < best) {
             best = c;
             best_p = p;
@@ -214,7 +252,7 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
             if (g < n) {
                 const std::uint32_t x_begin = q * x_per_lane;
                 const std::uint32_t x_end = x_begin + x_per_lane < x_count ? x_begin + x_per_lane : x_count;
-                best_partition_in_range(sc, full ^ (1u << g), x_begin, x_end, best[lane], best_p[lane]);
+                best_partition_in_range(sc, sah, full ^ (1u << g), x_begin, x_end, best[lane], best_p[lane]);
             }
         });
         const FloatLanes group_min = w.reduce_min(best, 4);
@@ -223,7 +261,7 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
         w.for_each_lane([&](int lane) {
             const int g = lane / 4;
             if (g < n && lane == 4 * g + lowest_lane((votes >> (4 * g)) & 0xfu))
-                finish_subset(sc, sah, full ^ (1u << g), best_p[lane]);
+                finish_subset(sc, sah, full ^ (1u << g), best[lane], best_p[lane]);
         });
         w.sync();
     }
@@ -235,7 +273,7 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
         const std::uint32_t x_begin = static_cast<std::uint32_t>(lane) * x_per_lane;
         const std::uint32_t x_end = x_begin + x_per_lane < x_count ? x_begin + x_per_lane : x_count;
         if (x_begin < x_count) {
-            best_partition_in_range(sc, full, x_begin, x_end, best[lane], best_p[lane]);
+            best_partition_in_range(sc, sah, full, x_begin, x_end, best[lane], best_p[lane]);
         } else {
             best[lane] = kTreeletInfinity;
             best_p[lane] = first_partition(full);
@@ -243,8 +281,11 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
     });
     const FloatLanes all_min = w.reduce_min(best, Warp::kWidth);
     w.for_each_lane([&](int lane) { holds_min[lane] = best[lane] == all_min[lane]; });
-    const std::uint32_t p = w.broadcast(best_p, lowest_lane(w.ballot(holds_min)));
-    const float c_root = subtree_cost(sah, sc.cost[full], sc.count[full], sc.cost[p], sc.cost[full ^ p]);
+    const int winner = lowest_lane(w.ballot(holds_min));
+    const std::uint32_t p = w.broadcast(best_p, winner);
+    const float internal = w.broadcast(best, winner);
+    const float leaf = collapsed_cost(sah, sc.cost[full], sc.count[full]);
+    const float c_root = leaf <= internal ? leaf : internal;
     w.sync();
     w.for_each_lane([&](int lane) {
         if (lane == 0) {

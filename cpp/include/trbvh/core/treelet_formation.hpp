@@ -27,25 +27,43 @@ TRBVH_HD float expansion_key(const TreeArrays& tree, std::int32_t node) {
     return tree.is_leaf(node) ? -1.0f : tree.area[node];
 }
 
+/// A treelet being formed on one thread: its nodes so far and the expansion key of each leaf.
+struct TreeletFormation {
+    TreeletNodes nodes;
+    float key[kMaxTreeletLeaves];
+    int leaves;
+};
+
+/// The first step of formation: the root and its two children.
+TRBVH_HD void begin_treelet(const TreeArrays& tree, std::int32_t root, TreeletFormation& f) {
+    f.nodes.internal[0] = root;
+    f.nodes.leaf[0] = tree.left[root];
+    f.nodes.leaf[1] = tree.right[root];
+    f.key[0] = expansion_key(tree, f.nodes.leaf[0]);
+    f.key[1] = expansion_key(tree, f.nodes.leaf[1]);
+    f.leaves = 2;
+}
+
+/// One expansion: the leaf of largest area (lowest slot on ties) becomes internal node `leaves − 1`.
+TRBVH_HD void grow_treelet(const TreeArrays& tree, TreeletFormation& f) {
+    int best = 0;
+    for (int i = 1; i < f.leaves; ++i)
+        if (f.key[i] > f.key[best]) best = i;
+    const std::int32_t node = f.nodes.leaf[best];
+    f.nodes.internal[f.leaves - 1] = node;
+    f.nodes.leaf[best] = tree.left[node];
+    f.nodes.leaf[f.leaves] = tree.right[node];
+    f.key[best] = expansion_key(tree, f.nodes.leaf[best]);
+    f.key[f.leaves] = expansion_key(tree, f.nodes.leaf[f.leaves]);
+    ++f.leaves;
+}
+
 /// Forms the treelet under `root` (an internal node with at least n references below it) on one thread.
 TRBVH_HD void form_treelet(const TreeArrays& tree, std::int32_t root, int n, TreeletNodes& out) {
-    float key[kMaxTreeletLeaves];
-    out.internal[0] = root;
-    out.leaf[0] = tree.left[root];
-    out.leaf[1] = tree.right[root];
-    key[0] = expansion_key(tree, out.leaf[0]);
-    key[1] = expansion_key(tree, out.leaf[1]);
-    for (int leaves = 2; leaves < n; ++leaves) {
-        int best = 0;
-        for (int i = 1; i < leaves; ++i)
-            if (key[i] > key[best]) best = i;
-        const std::int32_t node = out.leaf[best];
-        out.internal[leaves - 1] = node;
-        out.leaf[best] = tree.left[node];
-        out.leaf[leaves] = tree.right[node];
-        key[best] = expansion_key(tree, out.leaf[best]);
-        key[leaves] = expansion_key(tree, out.leaf[leaves]);
-    }
+    TreeletFormation f;
+    begin_treelet(tree, root, f);
+    while (f.leaves < n) grow_treelet(tree, f);
+    out = f.nodes;
 }
 
 /// The same formation on a warp, one node per lane (§4.5): lane i holds leaf i, lane j internal node j;

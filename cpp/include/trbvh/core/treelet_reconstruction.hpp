@@ -26,13 +26,15 @@ struct TreeletTopology {
     std::int32_t right[kMaxTreeletLeaves - 1];
 };
 
-/// Reads the optimal tree out of p_opt on one thread.
-TRBVH_HD void reconstruct_treelet(const TreeletScratch& sc, const TreeletNodes& nodes, int n, TreeletTopology& out) {
+/// Reads the optimal tree out of p_opt on one thread. `dp` is a TreeletScratch or any type with the same
+/// partition_of(s) / cost_of(s) / count_of(s) readers (the CPU's batched DP has one per lane).
+template <class DpResult>
+TRBVH_HD void reconstruct_treelet(const DpResult& dp, const TreeletNodes& nodes, int n, TreeletTopology& out) {
     out.subset[0] = (1u << n) - 1u;
     int next = 1;
     for (int j = 0; j < n - 1; ++j) {
         const std::uint32_t s = out.subset[j];
-        const std::uint32_t child[2] = {sc.partition[s], s ^ sc.partition[s]};
+        const std::uint32_t child[2] = {dp.partition_of(s), s ^ dp.partition_of(s)};
         std::int32_t id[2];
         for (int side = 0; side < 2; ++side) {
             if ((child[side] & (child[side] - 1)) == 0) {
@@ -48,8 +50,9 @@ TRBVH_HD void reconstruct_treelet(const TreeletScratch& sc, const TreeletNodes& 
 }
 
 /// Writes the new internal nodes of a one-thread reconstruction into the tree.
+template <class DpResult>
 TRBVH_HD void write_treelet(const TreeArrays& tree, const TreeletNodes& nodes, const Aabb* leaf_box,
-                            const TreeletTopology& topology, const TreeletScratch& sc, int n) {
+                            const TreeletTopology& topology, const DpResult& dp, int n) {
     for (int j = 0; j < n - 1; ++j) {
         const std::int32_t v = nodes.internal[j];
         const std::uint32_t s = topology.subset[j];
@@ -62,8 +65,8 @@ TRBVH_HD void write_treelet(const TreeArrays& tree, const TreeletNodes& nodes, c
         tree.parent[topology.right[j]] = v;
         tree.box[v] = b;
         tree.area[v] = b.half_area();
-        tree.count[v] = sc.count[s];
-        tree.cost[v] = sc.cost[s];
+        tree.count[v] = dp.count_of(s);
+        tree.cost[v] = dp.cost_of(s);
     }
 }
 
