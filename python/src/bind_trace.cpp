@@ -13,10 +13,13 @@ namespace trbvh::python {
 
 namespace {
 
-/// Float stride of a float32 array's first axis; the last axis must be contiguous.
+/// Float stride of a float32 array's first axis; the last axis must be contiguous. Strides of axes of
+/// length 0 or 1 are never used, whatever numpy gives them.
 std::size_t row_stride(const py::array& a, const char* name) {
     if (a.dtype().kind() != 'f' || a.itemsize() != 4) throw std::invalid_argument(std::string(name) + ": expected float32");
+    if (a.shape(0) == 0) return 0;
     if (a.ndim() == 2 && a.strides(1) != 4) throw std::invalid_argument(std::string(name) + ": rows must be contiguous");
+    if (a.shape(0) == 1) return 0;
     if (a.strides(0) < 0 || a.strides(0) % 4 != 0) throw std::invalid_argument(std::string(name) + ": unsupported strides");
     return static_cast<std::size_t>(a.strides(0) / 4);
 }
