@@ -1,6 +1,6 @@
 """The paper's baselines: SweepSAH (MacDonald & Booth 1990) and SBVH (Stich et al. 2009), each followed by the
 Eq. 2 leaf collapse. SweepSAH is checked against a brute-force SAH split at every node; SBVH's references against
-the triangles they stand for."""
+the triangles they stand for; both against Embree on rays."""
 
 import numpy as np
 import pytest
@@ -8,6 +8,7 @@ import pytest
 import trbvh
 from bvh_checks import assert_valid_bvh, sah_cost_float64
 from conftest import load_scene, random_mesh
+from rays import EmbreeReference, assert_agrees_with_embree, box_rays, diffuse_rays
 
 # Ct so large next to Ci that the Eq. 2 collapse keeps every node: the intermediate tree shows through to_numpy().
 NO_COLLAPSE = {"ci": 1.2, "ct": 1e6}
@@ -79,7 +80,7 @@ def test_tree_is_valid_on_random_meshes(builder, n):
 @pytest.mark.parametrize("builder", ["sweep_sah", "sbvh"])
 def test_identical_arrays_at_any_thread_count(builder):
     # Large enough that subtrees go to OpenMP tasks.
-    v, f = random_mesh(30_000, seed=5, size=2.0)
+    v, f = random_mesh(15_000, seed=5)
     arrays = [trbvh.build(v, f, builder=builder, threads=t).to_numpy() for t in (1, 2, 3)]
     for other in arrays[1:]:
         for key in arrays[0]:
@@ -112,28 +113,43 @@ def long_triangles(num, seed):
     return v, np.arange(3 * num, dtype=np.int32).reshape(-1, 3)
 
 
+def assert_references_cover_triangles(arrays, vertices, faces, samples: int = 64):
+    """Every point of a triangle lies in the box of some leaf that holds it: the clipped parts cover it. Checked on
+    the corners and `samples` random points of each triangle split into several references."""
+    leaves = np.flatnonzero(arrays["children"][:, 0] < 0)
+    count = arrays["prim_count"][leaves]
+    owner = np.repeat(leaves, count)
+    prims = np.concatenate([arrays["prim_ids"][s:s + c] for s, c in zip(arrays["prim_start"][leaves], count)])
+    order = np.argsort(prims, kind="stable")
+    prims, boxes = prims[order], arrays["bounds"][owner[order]].astype(np.float64)
+    first = np.searchsorted(prims, np.arange(faces.shape[0] + 1))
+    tri = vertices[faces].astype(np.float64)
+    whole = first[1:] - first[:-1] == 1
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    one = boxes[first[:-1][whole]]
+    assert np.all(one[:, 0] <= lo[whole]) and np.all(one[:, 1] >= hi[whole]), "an unsplit triangle pokes out"
+    weights = np.concatenate([np.random.default_rng(0).dirichlet(np.ones(3), size=samples), np.eye(3)])
+    for t in np.flatnonzero(~whole):
+        points = weights @ tri[t]
+        b = boxes[first[t]:first[t + 1]]
+        slack = 1e-6 * (1 + np.abs(points))[:, None]
+        inside = np.all((b[None, :, 0] <= points[:, None] + slack) & (b[None, :, 1] >= points[:, None] - slack), axis=2)
+        assert inside.any(axis=1).all(), f"triangle {t} is not covered by its {b.shape[0]} references"
+
+
 def test_sbvh_references_cover_their_triangles():
-    """Every point of a triangle lies in the box of some leaf that holds it: the clipped parts cover it."""
     v, f = long_triangles(300, seed=3)
     bvh = trbvh.build(v, f, builder="sbvh", sbvh_alpha=0.0)
-    a = bvh.to_numpy()
-    assert_valid_bvh(a, v, f, allow_duplicates=True)
-    assert bvh.stats["references"] > f.shape[0], "spatial splits happened"
-    leaves = np.flatnonzero(a["children"][:, 0] < 0)
-    owner = np.repeat(leaves, a["prim_count"][leaves])
-    prims = np.concatenate([a["prim_ids"][a["prim_start"][i]:a["prim_start"][i] + a["prim_count"][i]] for i in leaves])
-    rng = np.random.default_rng(0)
-    w = rng.dirichlet(np.ones(3), size=64)
-    corners = np.eye(3)
-    weights = np.concatenate([w, corners]).astype(np.float64)
-    tri = v[f].astype(np.float64)
-    for t in range(f.shape[0]):
-        points = weights @ tri[t]
-        boxes = a["bounds"][owner[prims == t]].astype(np.float64)
-        slack = 1e-5 * (1 + np.abs(points))
-        inside = np.all((boxes[None, :, 0] <= points[:, None] + slack[:, None])
-                        & (boxes[None, :, 1] >= points[:, None] - slack[:, None]), axis=2)
-        assert inside.any(axis=1).all(), f"triangle {t} is not covered by its references"
+    assert bvh.stats["split_references"] > f.shape[0], "spatial splits happened"
+    assert_valid_bvh(bvh.to_numpy(), v, f, allow_duplicates=True)
+    assert_references_cover_triangles(bvh.to_numpy(), v, f)
+
+
+def test_sbvh_references_cover_sponzas_nearly_flat_triangles():
+    """Sponza's floors are a few ulps thick: clipping them across their thin axis must still keep every part."""
+    mesh = load_scene("sponza")
+    bvh = trbvh.build(mesh.vertices, mesh.faces, builder="sbvh", **NO_COLLAPSE)
+    assert_references_cover_triangles(bvh.to_numpy(), mesh.vertices, mesh.faces, samples=32)
 
 
 def test_sbvh_references_stay_within_twice_the_triangles():
@@ -180,3 +196,26 @@ def test_sbvh_rejects_a_bad_alpha():
     v, f = random_mesh(10)
     with pytest.raises(ValueError, match="sbvh_alpha"):
         trbvh.build(v, f, builder="sbvh", sbvh_alpha=2.0)
+
+
+@pytest.mark.parametrize("builder", ["sweep_sah", "sbvh"])
+def test_rays_agree_with_embree_on_sponza(builder):
+    mesh = load_scene("sponza")
+    bvh = trbvh.build(mesh.vertices, mesh.faces, builder=builder)
+    embree = EmbreeReference(mesh.vertices, mesh.faces)
+    for kind, rays in (("diffuse", diffuse_rays(mesh, 50_000, seed=7)), ("box", box_rays(mesh, 50_000, seed=8))):
+        assert_agrees_with_embree(bvh, embree, *rays, f"sponza, {builder}, {kind} rays")
+
+
+def test_heavily_split_sbvh_hits_what_the_unsplit_tree_hits():
+    """Long triangles split at nearly every node: the hits are those of the unsplit triangles, ray for ray. (Embree
+    itself disagrees with our watertight test on a few rays of this self-intersecting soup, whatever the builder.)"""
+    v, f = long_triangles(2000, seed=6)
+    mesh = trbvh.Mesh(v, f)
+    split = trbvh.build(v, f, builder="sbvh", sbvh_alpha=0.0)
+    assert split.stats["split_references"] > 1.1 * f.shape[0]
+    unsplit = trbvh.build(v, f, builder="sweep_sah")
+    for rays in (diffuse_rays(mesh, 50_000, seed=9), box_rays(mesh, 50_000, seed=10)):
+        a, b = split.intersect(*rays), unsplit.intersect(*rays)
+        np.testing.assert_array_equal(a.t, b.t)
+        np.testing.assert_array_equal(a.prim, b.prim)

@@ -52,12 +52,6 @@ Aabb slab_of(Aabb box, int axis, float lo, float hi) {
     return box.is_empty() ? Aabb::empty() : box;
 }
 
-/// `b` cut to `box`; empty when they do not meet.
-Aabb clamped(const Aabb& b, const Aabb& box) {
-    const Aabb c{vmax(b.lo, box.lo), vmin(b.hi, box.hi)};
-    return c.is_empty() ? Aabb::empty() : c;
-}
-
 ConvexPolygon reference_polygon(const Triangle* triangles, const SweepItem& item) {
     const Triangle& t = triangles[item.id];
     return triangle_in_box(t.a, t.b, t.c, item.box);
@@ -79,26 +73,28 @@ void chop_into_bins(const ConvexPolygon& poly, const Aabb& box, int axis, const 
             bins.box[j].grow(slab_of(box, axis, planes.plane(j), planes.plane(j + 1)));
         return;
     }
-    std::array<Aabb, kSpatialBins> piece;
-    for (int j = first; j <= last; ++j) piece[j] = Aabb::empty();
-    const auto bin_of = [&](float x) { return std::min(std::max(planes.first_bin(x), first), last); };
+    std::array<BoundsD, kSpatialBins> piece;
+    for (int j = first; j <= last; ++j) piece[j] = BoundsD::empty();
+    const auto bin_of = [&](double x) {
+        return std::min(std::max(planes.first_bin(static_cast<float>(x)), first), last);
+    };
     for (int i = 0; i < poly.n; ++i) {
-        const Vec3& p = poly.v[i];
-        const Vec3& q = poly.v[i + 1 == poly.n ? 0 : i + 1];
-        const float pa = axis_of(p, axis), qa = axis_of(q, axis);
+        const Point3d& p = poly.v[i];
+        const Point3d& q = poly.v[i + 1 == poly.n ? 0 : i + 1];
+        const double pa = coord(p, axis), qa = coord(q, axis);
         const int bp = bin_of(pa), bq = bin_of(qa);
         piece[bp].grow(p);
-        if (bp > first && pa == planes.plane(bp)) piece[bp - 1].grow(p);  // a corner on a plane
+        if (bp > first && pa <= planes.plane(bp)) piece[bp - 1].grow(p);  // a corner on a plane
         for (int k = std::min(bp, bq) + 1; k <= std::max(bp, bq); ++k) {
-            const float plane = planes.plane(k);
+            const double plane = planes.plane(k);
             if ((pa < plane && plane < qa) || (qa < plane && plane < pa)) {
-                const Vec3 x = plane_crossing(p, q, axis, plane);
+                const Point3d x = plane_crossing(p, q, axis, plane);
                 piece[k - 1].grow(x);
                 piece[k].grow(x);
             }
         }
     }
-    for (int j = first; j <= last; ++j) bins.box[j].grow(clamped(piece[j], box));
+    for (int j = first; j <= last; ++j) bins.box[j].grow(piece[j].nearest_within(box));
 }
 
 }  // namespace
