@@ -74,6 +74,18 @@ TRBVH_HD float round_up(double d) {
     return static_cast<double>(f) < d ? -next_down(-f) : f;
 }
 
+/// 2^k as a double, for −1022 <= k <= 1023.
+TRBVH_HD double double_power_of_two(int k) {
+#if defined(__CUDA_ARCH__)
+    return __longlong_as_double(static_cast<long long>(k + 1023) << 52);
+#else
+    const std::uint64_t u = static_cast<std::uint64_t>(k + 1023) << 52;
+    double d;
+    std::memcpy(&d, &u, sizeof d);
+    return d;
+#endif
+}
+
 /// 2^k as a float, for −126 <= k <= 127.
 TRBVH_HD float power_of_two(int k) { return bits_float(static_cast<std::uint32_t>(k + 127) << 23); }
 
@@ -259,19 +271,21 @@ TRBVH_HD float split_priority(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c) {
     return cube_root(excess * split_detail::power_of_two(plane_importance(bit)));
 }
 
-/// s_t = ⌊D·p_t⌋ of §5.1, saturated at `cap` (a count above the budget only needs to be known as such).
+/// s_t = ⌊D·p_t⌋ of §5.1 (D >= 0 finite, p_t >= 0), saturated at `cap` (a count above the budget only needs
+/// to be known as such).
 TRBVH_HD std::int64_t split_count(double d, float priority, std::int64_t cap) {
-    if (!(priority > 0.0f)) return 0;
     const double s = d * static_cast<double>(priority);
     return s < static_cast<double>(cap) ? static_cast<std::int64_t>(s) : cap;  // s >= 0: truncation is ⌊s⌋
 }
 
-/// p_t in fixed point relative to 2^e_max, where p_max < 2^e_max (frexpf's exponent of the largest p_t),
-/// rounded up: an integer sum of these bounds Σp_t from above in any order (Eq. 3's D_min stays a lower
-/// bound, and every device and thread count gets the same D_min). Below 2^32 + 1.
+/// p_t in fixed point relative to 2^e_max, where p_max < 2^e_max (frexp's exponent of the largest p_t),
+/// rounded up: ⌊p_t·2^(32 − e_max)⌋ + 1 for p_t > 0, at most 2^32 + 1. An integer sum of these bounds
+/// Σp_t·2^(32 − e_max) from above in any order: Eq. 3's D_min stays a lower bound, and every device and
+/// thread count gets the same D_min.
 TRBVH_HD std::uint64_t priority_fixed_point(float priority, int e_max) {
     if (!(priority > 0.0f)) return 0;
-    return static_cast<std::uint64_t>(ldexp(static_cast<double>(priority), 32 - e_max)) + 1u;
+    return static_cast<std::uint64_t>(static_cast<double>(priority) * split_detail::double_power_of_two(32 - e_max)) +
+           1u;
 }
 
 /// The plane a split task cuts `box` at (§5.2): the most important spatial-median plane it crosses; a
