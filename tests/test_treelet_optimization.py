@@ -101,10 +101,11 @@ def test_architectural_scenes_beat_embree_binned_sah(name):
     assert cached_build(name, "trbvh").sah_cost() < embree_binned[name]
 
 
-def test_same_arrays_at_one_and_two_threads():
+def test_same_arrays_at_any_thread_count():
     mesh = load_scene("sponza")
     one = trbvh.build(mesh.vertices, mesh.faces, threads=1).to_numpy()
-    assert_arrays_equal(one, trbvh.build(mesh.vertices, mesh.faces, threads=2).to_numpy())
+    for threads in (2, 3):
+        assert_arrays_equal(one, trbvh.build(mesh.vertices, mesh.faces, threads=threads).to_numpy())
     assert_arrays_equal(one, cached_build("sponza", "trbvh").to_numpy())
 
 

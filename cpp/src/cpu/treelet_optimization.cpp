@@ -84,6 +84,8 @@ void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
     make_subset_schedule(config.treelet_size, kWarpWidth, schedule);
     // arrivals[v]: how many children of treelet root v are done (below γ counts as done from the start).
     std::unique_ptr<std::atomic<std::uint8_t>[]> arrivals(new std::atomic<std::uint8_t>[m - 1]);
+    std::vector<std::uint8_t> starts(static_cast<std::size_t>(m - 1));
+    constexpr std::int32_t kChunk = 8192;
     std::int64_t gamma = config.gamma;
     for (int round = 0; round < config.rounds; ++round) {
         // γ only grows, so once the root is too small no later round has a treelet either.
@@ -97,28 +99,39 @@ void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
             worker->sah = config.sah;
             worker->form = form;
             worker->schedule = &schedule;
-            std::vector<std::int32_t> ready;
 #pragma omp for schedule(static)
             for (std::int32_t v = 0; v < m - 1; ++v) {
+                starts[v] = 0;
                 if (nodes.count[v] < min_count) continue;
                 const int done = (nodes.count[nodes.left[v]] < min_count) + (nodes.count[nodes.right[v]] < min_count);
                 arrivals[v].store(static_cast<std::uint8_t>(done), std::memory_order_relaxed);
-                if (done == 2) ready.push_back(v);
+                starts[v] = done == 2;
             }
-            // (the implicit barrier of the loop above: every counter is set before any walk starts)
-            while (!ready.empty()) {
+            // (the loop's implicit barrier: every counter is set before any walk starts)
+            std::vector<std::int32_t> ready;
+            // Restructures the last (up to 8) ready roots; the second child to finish hands its parent on.
+            auto restructure_ready = [&]() {
                 const int k = static_cast<int>(std::min<std::size_t>(ready.size(), kTreeletBatch));
                 std::int32_t roots[kTreeletBatch];
                 std::copy(ready.end() - k, ready.end(), roots);
                 ready.resize(ready.size() - static_cast<std::size_t>(k));
                 worker->restructure(roots, k);
-                // The walks go on: the second child to finish hands its parent to this thread.
                 for (int j = 0; j < k; ++j) {
                     const std::int32_t parent = nodes.parent[roots[j]];
                     if (parent >= 0 && arrivals[parent].fetch_add(1, std::memory_order_acq_rel) == 1)
                         ready.push_back(parent);
                 }
+            };
+            // Walks start chunk by chunk, handed out dynamically for balance; batches are kept full until
+            // the last chunk is taken, then each thread finishes the walks it holds.
+#pragma omp for schedule(dynamic, 1)
+            for (std::int32_t chunk = 0; chunk < (m - 1 + kChunk - 1) / kChunk; ++chunk) {
+                const std::int32_t end = std::min(m - 1, (chunk + 1) * kChunk);
+                for (std::int32_t v = chunk * kChunk; v < end; ++v)
+                    if (starts[v]) ready.push_back(v);
+                while (ready.size() >= static_cast<std::size_t>(kTreeletBatch)) restructure_ready();
             }
+            while (!ready.empty()) restructure_ready();
         }
         gamma = std::min<std::int64_t>(gamma * config.gamma_growth, INT32_MAX);
     }
