@@ -11,6 +11,7 @@ import pytest
 import trbvh
 from bvh_checks import assert_valid_bvh
 from conftest import load_scene, random_mesh
+from rays import EmbreeReference, assert_agrees_with_embree, box_rays, diffuse_rays
 
 presplit_references = trbvh._core.presplit_references
 BUILDERS_WITH_PRESPLIT = [b for b in ("lbvh", "trbvh") if b in trbvh.BUILDERS]
@@ -233,6 +234,28 @@ def test_splitting_lowers_the_sah_cost_of_sponza():
     plain = trbvh.build(v, f, builder="lbvh").sah_cost()
     split = trbvh.build(v, f, builder="lbvh", split_budget=0.3).sah_cost()
     assert split < 0.95 * plain
+
+
+@pytest.mark.parametrize("builder", BUILDERS_WITH_PRESPLIT)
+def test_closest_hits_over_split_references_agree_with_embree(builder):
+    mesh = load_scene("sibenik")
+    embree = EmbreeReference(mesh.vertices, mesh.faces)
+    bvh = trbvh.build(mesh.vertices, mesh.faces, builder=builder, split_budget=0.5)
+    assert bvh.stats["split_references"] > 1.49 * mesh.num_triangles
+    for kind, make in (("diffuse", diffuse_rays), ("box", box_rays)):
+        origins, directions = make(mesh, 100_000, seed=11)
+        assert_agrees_with_embree(bvh, embree, origins, directions, f"sibenik, {builder}, beta 0.5, {kind} rays")
+
+
+@pytest.mark.parametrize("builder", BUILDERS_WITH_PRESPLIT)
+def test_closest_hit_distances_over_split_references_equal_the_unsplit_trees(builder):
+    """The pieces only change which boxes are tested: every ray finds the same nearest distance, to the bit."""
+    mesh = trbvh.demo_scene(20_000)
+    origins, directions = diffuse_rays(mesh, 50_000, seed=12)
+    plain = trbvh.build(mesh.vertices, mesh.faces, builder=builder).intersect(origins, directions)
+    split = trbvh.build(mesh.vertices, mesh.faces, builder=builder, split_budget=3.0).intersect(origins, directions)
+    np.testing.assert_array_equal(split.t, plain.t)
+    assert np.isfinite(plain.t).mean() > 0.2
 
 
 @pytest.mark.parametrize("beta", [-0.1, float("nan"), float("inf"), -float("inf")])
