@@ -2,35 +2,60 @@
 dragon and the demo scene; references, SAH cost, ray throughput on diffuse rays and build time.
 
 The builder is trbvh when it exists (the paper's Table 4 measures its own builder), else lbvh. Build time is the
-median wall time of build() (everything from receiving the triangles to being ready to cast rays) over --repeats
-builds after a warm-up; ray throughput is the median of --repeats closest-hit runs of --rays diffuse bounce rays
-(trbvh.rays.diffuse_rays, §6's workload), the same rays for every β of a scene. Ratios are to β = 0 in the same run.
-Ray columns appear once Bvh.intersect exists.
+median wall time of build() (everything from receiving the triangles to being ready to cast rays), ray throughput
+the median of closest-hit runs of --rays diffuse bounce rays (trbvh.rays.diffuse_rays, §6's workload), the same rays
+for every β of a scene; --repeats rounds after a warm-up round, the budgets taking turns in each round. Ratios are to
+β = 0 in the same run. Ray columns appear once Bvh.intersect exists.
 Usage: python bench/bench_presplit.py [--repeats 3] [--rays 500000] [--threads N] [--demo-triangles 1000000]
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import statistics
 import time
 
 import trbvh
-from common import available_scenes, load, median_time, table, write_report
+from common import available_scenes, load, table, write_report
 
 BUDGETS = (0.0, 0.1, 0.3, 0.5)
 SCENES = ("sponza", "sibenik", "dragon", "demo")
 
 
-def ray_throughput(bvh: trbvh.Bvh, origins, directions, repeats: int, threads) -> float:
-    """Median Mrays/s of closest-hit queries, after a warm-up query."""
-    bvh.intersect(origins[:1000], directions[:1000], threads=threads)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        bvh.intersect(origins, directions, threads=threads)
-        times.append(time.perf_counter() - t0)
-    return len(origins) / statistics.median(times) / 1e6
+def timed_ms(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return (time.perf_counter() - t0) * 1e3
+
+
+def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]:
+    """Build time and ray throughput for each budget. The budgets take turns in every round, so that a change of
+    load on the machine hits all of them alike; medians over the rounds, after one warm-up round."""
+    def build(beta):
+        return trbvh.build(mesh.vertices, mesh.faces, builder=builder, split_budget=beta, threads=threads)
+
+    bvhs = {beta: build(beta) for beta in BUDGETS}
+    build_ms = {beta: [] for beta in BUDGETS}
+    trace_s = {beta: [] for beta in BUDGETS}
+    for round_ in range(repeats + 1):
+        for beta in BUDGETS:
+            ms = timed_ms(lambda: build(beta))
+            if rays is not None:
+                t = timed_ms(lambda: bvhs[beta].intersect(*rays, threads=threads)) / 1e3
+            if round_ > 0:
+                build_ms[beta].append(ms)
+                if rays is not None:
+                    trace_s[beta].append(t)
+    count_steps = rays is not None and "count_steps" in inspect.signature(trbvh.Bvh.intersect).parameters
+    results = []
+    for beta in BUDGETS:
+        perf = len(rays[0]) / statistics.median(trace_s[beta]) / 1e6 if rays is not None else None
+        steps = (float(bvhs[beta].intersect(*rays, threads=threads, count_steps=True).steps.mean())
+                 if count_steps else None)
+        results.append({"beta": beta, "bvh": bvhs[beta], "build_ms": statistics.median(build_ms[beta]), "perf": perf,
+                        "steps": steps})
+    return results
 
 
 def main() -> None:
@@ -52,25 +77,28 @@ def main() -> None:
         mesh = trbvh.demo_scene(args.demo_triangles) if name == "demo" else load(name)
         m = mesh.num_triangles
         rays = trbvh.rays.diffuse_rays(mesh, args.rays, seed=1) if trace else None
-        base = None
-        for beta in BUDGETS:
-            build_ms, bvh = median_time(lambda: trbvh.build(mesh.vertices, mesh.faces, builder=builder,
-                                                            split_budget=beta, threads=args.threads), args.repeats)
-            stats = bvh.stats
-            perf = ray_throughput(bvh, *rays, args.repeats, args.threads) if trace else None
-            if base is None:
-                base = (build_ms, perf)
-            row = [name, f"{beta:.1f}", f"{stats['split_references']:,} (+{stats['split_references'] / m - 1:.1%})",
+        results = measure_scene(mesh, builder, rays, args.repeats, args.threads)
+        base = results[0]
+        for r in results:
+            bvh, stats = r["bvh"], r["bvh"].stats
+            row = [name, f"{r['beta']:.1f}",
+                   f"{stats['split_references']:,} (+{stats['split_references'] / m - 1:.1%})",
                    f"{stats['references']:,}", f"{bvh.sah_cost():.2f}"]
             if trace:
-                row.append(f"{perf:.2f} ({perf / base[1]:.2f}x)")
-            row += [f"{build_ms:.1f} ({build_ms / base[0]:.2f}x)", f"{stats['times_ms'].get('presplit', 0.0):.1f}"]
+                row.append(f"{r['perf']:.2f} ({r['perf'] / base['perf']:.2f}x)")
+            if base["steps"] is not None:
+                row.append(f"{r['steps']:.1f} ({r['steps'] / base['steps']:.2f}x)")
+            row += [f"{r['build_ms']:.1f} ({r['build_ms'] / base['build_ms']:.2f}x)",
+                    f"{stats['times_ms'].get('presplit', 0.0):.1f}"]
             rows.append(row)
-            summary[(name, beta)] = (build_ms / base[0], perf / base[1] if trace else None)
+            summary[(name, r["beta"])] = (r["build_ms"] / base["build_ms"],
+                                          r["perf"] / base["perf"] if trace else None)
 
     header = ["scene", "β", "references before collapse", "references after collapse", "SAH"]
     if trace:
         header.append("Mrays/s (vs β=0)")
+    if rows and len(rows[0]) > len(header) + 2:
+        header.append("steps/ray (vs β=0)")
     header += ["build ms (vs β=0)", "presplit ms"]
     threads = args.threads if args.threads else "all"
     targets = []
@@ -79,9 +107,11 @@ def main() -> None:
             build_ratio, perf_ratio = summary[(name, 0.3)]
             gain = f"ray throughput {perf_ratio - 1:+.1%} (target >= +10%), " if perf_ratio is not None else ""
             targets.append(f"- {name}, β = 0.3: {gain}build time {build_ratio:.2f}x (target <= 1.3x)")
-    body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} runs after a warm-up"
+    body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} rounds after a warm-up round, budgets taking turns"
             + (f"; {args.rays:,} diffuse rays per scene" if trace else "; no ray queries in this build")
-            + f"; demo scene of {args.demo_triangles:,} triangles. References before the collapse count the "
+            + f"; demo scene of {args.demo_triangles:,} triangles. Steps per ray (where the ray queries count them) are "
+            "the nodes a ray visits, leaves included: a measure of tree quality that load on the machine leaves alone. "
+            "References before the collapse count the "
             "builder's input (triangles plus pieces; Eq. 2 counts these), after it the prim_ids of the final BVH "
             "(repeats of a triangle within a leaf merged).\n\n" + table(header, rows)
             + ("\n\nTargets (paper Table 4: about +14% on average at 30% splits):\n" + "\n".join(targets)
