@@ -11,19 +11,30 @@
 #include "cpu/triangle_references.hpp"
 #include "reference/sbvh_builder.hpp"
 #include "reference/sweep_sah_builder.hpp"
+#include "trbvh/valid_triangles.hpp"
 
 namespace trbvh {
 
-Bvh build(const MeshView& mesh, const BuildConfig& config) {
+Bvh build(const MeshView& input, const BuildConfig& config) {
     config.validate();
-    validate_mesh(mesh);
     const int threads = cpu::resolve_threads(config.threads);
 
     Bvh out;
+    cpu::StageTimer timer(out.stage_ms);
+    // Skip: the builders see only the valid triangles, renumbered; prim_ids are mapped back at the end.
+    ValidTriangles valid;
+    if (config.invalid == InvalidTriangles::Skip) {
+        valid = valid_triangles(input, threads);
+    } else {
+        validate_mesh(input);
+        valid.input = input;
+    }
+    timer.lap("validate");
+    const MeshView mesh = valid.mesh();
     out.sah = config.sah;
     out.builder = builder_name(config.builder);
     out.num_triangles = mesh.num_faces;
-    cpu::StageTimer timer(out.stage_ms);
+    out.num_skipped = valid.num_skipped;
 
     cpu::References refs = cpu::triangle_references(mesh, threads);
     timer.lap("references");
@@ -53,6 +64,11 @@ Bvh build(const MeshView& mesh, const BuildConfig& config) {
     timer.lap("collapse");
     out.trace = cpu::make_trace_copy(out, mesh, threads);
     timer.lap("trace_copy");
+    if (valid.num_skipped > 0) {
+        const std::int64_t num_refs = static_cast<std::int64_t>(out.prim_ids.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+        for (std::int64_t r = 0; r < num_refs; ++r) out.prim_ids[r] = valid.original_index(out.prim_ids[r]);
+    }
     return out;
 }
 

@@ -15,6 +15,11 @@ void require(bool ok, const std::string& message) {
 }  // namespace
 
 void BuildConfig::validate() const {
+    require(builder == Builder::Lbvh || builder == Builder::Trbvh || builder == Builder::SweepSah ||
+                builder == Builder::Sbvh,
+            "builder: not one of the Builder values, got " + std::to_string(static_cast<int>(builder)));
+    require(invalid == InvalidTriangles::Raise || invalid == InvalidTriangles::Skip,
+            "invalid: not one of the InvalidTriangles values, got " + std::to_string(static_cast<int>(invalid)));
     require(std::isfinite(sah.ci) && sah.ci > 0, "ci must be a positive finite number");
     require(std::isfinite(sah.ct) && sah.ct > 0, "ct must be a positive finite number");
     require(treelet_size >= 3 && treelet_size <= 8,
@@ -42,6 +47,12 @@ Builder parse_builder(const std::string& name) {
     if (name == "sweep_sah") return Builder::SweepSah;
     if (name == "sbvh") return Builder::Sbvh;
     throw std::invalid_argument("builder: unknown builder '" + name + "' (available: lbvh, trbvh, sweep_sah, sbvh)");
+}
+
+InvalidTriangles parse_invalid_triangles(const std::string& name) {
+    if (name == "raise") return InvalidTriangles::Raise;
+    if (name == "skip") return InvalidTriangles::Skip;
+    throw std::invalid_argument("invalid: unknown policy '" + name + "' (available: raise, skip)");
 }
 
 const char* builder_name(Builder b) {

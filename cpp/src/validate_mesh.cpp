@@ -23,10 +23,18 @@ std::int64_t first_bad_row(std::int64_t rows, BadRow bad) {
 
 }  // namespace
 
-void validate_mesh(const MeshView& mesh) {
+void validate_mesh_arrays(const MeshView& mesh) {
+    if (mesh.vertices == nullptr && mesh.num_vertices > 0)
+        throw std::invalid_argument("vertices: null pointer for " + std::to_string(mesh.num_vertices) + " vertices");
+    if (mesh.faces == nullptr && mesh.num_faces > 0)
+        throw std::invalid_argument("faces: null pointer for " + std::to_string(mesh.num_faces) + " triangles");
     if (mesh.num_faces > 0 && mesh.num_faces >= static_cast<std::size_t>(INT32_MAX / 2))
         throw std::invalid_argument("faces: " + std::to_string(mesh.num_faces) +
                                     " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
+}
+
+void validate_mesh(const MeshView& mesh) {
+    validate_mesh_arrays(mesh);
     const std::int64_t nv = static_cast<std::int64_t>(mesh.num_vertices);
     const std::int64_t bad_vertex = first_bad_row(nv, [&](std::int64_t r) {
         const float* p = mesh.vertices + 3 * r;

@@ -56,6 +56,7 @@ void bind_build(py::module_& m) {
         .def_property_readonly("num_references", [](const Bvh& b) { return b.prim_ids.size(); })
         .def_property_readonly("num_split_references", [](const Bvh& b) { return b.num_split_references; })
         .def_property_readonly("num_triangles", [](const Bvh& b) { return b.num_triangles; })
+        .def_property_readonly("num_skipped", [](const Bvh& b) { return b.num_skipped; })
         .def_property_readonly("depth", &Bvh::depth)
         .def_property_readonly("builder", [](const Bvh& b) { return b.builder; })
         .def_property_readonly("stage_ms", [](const Bvh& b) { return b.stage_ms; })
@@ -73,7 +74,7 @@ void bind_build(py::module_& m) {
         "build",
         [](const py::array_t<float, py::array::c_style>& vertices, const py::array& faces, const std::string& builder,
            int treelet_size, int rounds, int gamma, int gamma_growth, float split_budget, float sbvh_alpha, float ci,
-           float ct, int threads) {
+           float ct, int threads, const std::string& invalid) {
             if (vertices.ndim() != 2 || vertices.shape(1) != 3)
                 throw std::invalid_argument("vertices: expected shape (V, 3)");
             if (faces.ndim() != 2 || faces.shape(1) != 3 || !(faces.flags() & py::array::c_style) ||
@@ -81,6 +82,7 @@ void bind_build(py::module_& m) {
                 throw std::invalid_argument("faces: expected a C-contiguous (F, 3) int32 or uint32 array");
             BuildConfig config;
             config.builder = parse_builder(builder);
+            config.invalid = parse_invalid_triangles(invalid);
             config.treelet_size = treelet_size;
             config.rounds = rounds;
             config.gamma = gamma;
@@ -96,7 +98,7 @@ void bind_build(py::module_& m) {
         },
         py::arg("vertices"), py::arg("faces"), py::arg("builder"), py::arg("treelet_size"), py::arg("rounds"),
         py::arg("gamma"), py::arg("gamma_growth"), py::arg("split_budget"), py::arg("sbvh_alpha"), py::arg("ci"),
-        py::arg("ct"), py::arg("threads"));
+        py::arg("ct"), py::arg("threads"), py::arg("invalid") = "raise");
 }
 
 }  // namespace trbvh::python

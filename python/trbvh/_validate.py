@@ -37,9 +37,10 @@ def vertices(a) -> np.ndarray:
         return np.ascontiguousarray(a, dtype=np.float32)
 
 
-def faces(a, num_vertices: int) -> np.ndarray:
+def faces(a, num_vertices: int, skip_invalid: bool = False) -> np.ndarray:
     """(F, 3) int32 or uint32, C-contiguous. Other integer dtypes are converted once their values are
-    known to fit; non-integer dtypes raise TypeError."""
+    known to fit (with skip_invalid, an index out of range becomes -1, which C++ then skips with its
+    triangle); non-integer dtypes raise TypeError."""
     a = _as_array("faces", a)
     if a.dtype.kind not in "iu":
         raise TypeError(f"faces: dtype {a.dtype} is not an integer type")
@@ -49,6 +50,8 @@ def faces(a, num_vertices: int) -> np.ndarray:
     if a.dtype.itemsize < 4:
         return np.ascontiguousarray(a, dtype=np.int32)
     bad = (a < 0) | (a >= num_vertices)
+    if skip_invalid:
+        return np.ascontiguousarray(np.where(bad, -1, a), dtype=np.int32)
     if bad.any():
         row = int(np.argmax(bad.any(axis=1)))
         col = int(np.argmax(bad[row]))

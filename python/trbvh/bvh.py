@@ -9,6 +9,7 @@ from .hits import Hits, ray_arrays
 
 BUILDERS = ("trbvh", "lbvh", "sweep_sah", "sbvh")
 DEVICES = ("cpu", "cuda")
+INVALID_POLICIES = ("raise", "skip")
 
 
 class Bvh:
@@ -31,7 +32,9 @@ class Bvh:
 
     @property
     def stats(self) -> dict:
-        """nodes, leaves, references, depth, triangles, builder, and per-stage wall times in ms.
+        """nodes, leaves, references, depth, triangles, skipped, builder, and per-stage wall times in ms.
+
+        ``triangles`` counts those the BVH holds; ``skipped`` those left out as invalid (build(invalid="skip")).
 
         ``references`` counts prim_ids (repeats of one triangle in a leaf merged); ``split_references`` counts
         the references the builder partitioned, triangles plus pre-split pieces (split_budget, paper §5).
@@ -41,6 +44,7 @@ class Bvh:
         return {
             "builder": n.builder,
             "triangles": int(n.num_triangles),
+            "skipped": int(getattr(n, "num_skipped", 0)),  # a device BVH skips none (build() refuses "skip")
             "nodes": int(n.num_nodes),
             "leaves": int(n.num_leaves),
             "references": int(n.num_references),
@@ -78,7 +82,8 @@ class Bvh:
 
 def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treelet_size: int = 7,
           rounds: int = 3, gamma: int = 7, gamma_growth: int = 2, split_budget: float = 0.0,
-          threads: int | None = None, ci: float = 1.2, ct: float = 1.0, sbvh_alpha: float = 1e-5) -> Bvh:
+          threads: int | None = None, ci: float = 1.2, ct: float = 1.0, sbvh_alpha: float = 1e-5,
+          invalid: str = "raise") -> Bvh:
     """Build a BVH over a triangle mesh.
 
     vertices: (V, 3) floating array; faces: (F, 3) integer array of vertex indices.
@@ -91,6 +96,9 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     ci, ct: SAH constants of Eq. 1 and 2.
     sbvh_alpha: builder sbvh tries spatial splits where the object split's children overlap by more than
     sbvh_alpha·A(root) (Stich et al. 2009; 1e-5 as in the paper; 1 turns them off).
+    invalid: what a triangle with an index out of range or a non-finite corner does: "raise" (ValueError naming
+    the first bad row) or "skip" (left out of the BVH and counted in stats["skipped"]; prim ids, and so hits,
+    stay the input's triangle indices). CPU only for now.
     """
     if not isinstance(builder, str):
         raise TypeError(f"builder: expected a str, got {type(builder).__name__}")
@@ -98,12 +106,18 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
         raise ValueError(f"builder: unknown builder {builder!r} (available: {', '.join(BUILDERS)})")
     if device not in DEVICES:
         raise ValueError(f"device: unknown device {device!r} (available: {', '.join(map(repr, DEVICES))})")
+    if invalid not in INVALID_POLICIES:
+        raise ValueError(f"invalid: unknown policy {invalid!r} (available: {', '.join(map(repr, INVALID_POLICIES))})")
     if device == "cuda":
+        if invalid == "skip":
+            raise ValueError("invalid: 'skip' is not supported with device='cuda' yet; use device='cpu', or clean "
+                             "the mesh first")
         native, v, f = _cuda.build(vertices, faces, builder=builder, treelet_size=treelet_size, rounds=rounds,
                                    gamma=gamma, gamma_growth=gamma_growth, split_budget=split_budget, ci=ci, ct=ct)
         return Bvh(native, v, f)
     v = _validate.vertices(vertices)
-    f = _validate.faces(faces, v.shape[0])
+    f = _validate.faces(faces, v.shape[0], skip_invalid=invalid == "skip")
     native = _core.build(v, f, builder, int(treelet_size), int(rounds), int(gamma), int(gamma_growth),
-                         float(split_budget), float(sbvh_alpha), float(ci), float(ct), _validate.threads(threads))
+                         float(split_budget), float(sbvh_alpha), float(ci), float(ct), _validate.threads(threads),
+                         invalid)
     return Bvh(native, v, f)

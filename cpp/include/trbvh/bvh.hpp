@@ -24,6 +24,7 @@
 
 namespace trbvh {
 
+/// The final BVH in the layout above, with what ray queries read (trace) and the build's statistics.
 struct Bvh {
     std::vector<Aabb> box;
     std::vector<std::int32_t> left, right;
@@ -32,7 +33,8 @@ struct Bvh {
 
     SahParams sah{};
     std::string builder;
-    std::size_t num_triangles = 0;
+    std::size_t num_triangles = 0;  ///< the triangles the BVH holds: the input's, less those skipped
+    std::size_t num_skipped = 0;  ///< invalid triangles left out (BuildConfig::invalid = Skip)
     std::size_t num_split_references = 0;  ///< the builder's input: triangles plus pre-split pieces (§5)
     std::map<std::string, double> stage_ms;  ///< wall time of each stage, in build order
     TraceCopy trace;  ///< what ray queries read (trbvh/trace.hpp): node boxes and triangles, copied at build time

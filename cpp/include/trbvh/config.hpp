@@ -7,6 +7,7 @@
 
 namespace trbvh {
 
+/// The algorithm that makes the hierarchy; every one ends in the same Eq. 2 leaf collapse.
 enum class Builder {
     Lbvh,  ///< Karras 2012 hierarchy + Eq. 2 leaf collapse
     Trbvh,  ///< LBVH + treelet restructuring (§4) + Eq. 2 leaf collapse: the paper's method
@@ -14,8 +15,16 @@ enum class Builder {
     Sbvh,      ///< spatial splits of Stich et al. 2009 + Eq. 2 leaf collapse (the paper's baseline with splits)
 };
 
+/// What build() does with a triangle that has an index out of range or a non-finite corner.
+enum class InvalidTriangles {
+    Raise,  ///< throw std::invalid_argument naming the first bad row
+    Skip,   ///< build over the valid triangles only (trbvh/valid_triangles.hpp); prim ids stay the input's
+};
+
+/// Everything a build() takes besides the mesh; the defaults are the paper's (§6).
 struct BuildConfig {
-    Builder builder = Builder::Lbvh;
+    Builder builder = Builder::Trbvh;  ///< the paper's method, the default of Python's trbvh.build() too
+    InvalidTriangles invalid = InvalidTriangles::Raise;
     SahParams sah{};
     int treelet_size = 7;     ///< n, leaves per treelet (§4), 3..8
     int rounds = 3;           ///< optimization rounds (§4.6)
@@ -30,8 +39,13 @@ struct BuildConfig {
     void validate() const;
 };
 
+/// The builder of a name: "lbvh", "trbvh", "sweep_sah" or "sbvh"; throws std::invalid_argument on any other.
 Builder parse_builder(const std::string& name);
+/// The name parse_builder() takes for `b`.
 const char* builder_name(Builder b);
+
+/// "raise" or "skip"; throws std::invalid_argument on any other name.
+InvalidTriangles parse_invalid_triangles(const std::string& name);
 
 /// Whether a builder takes pre-split references (§5, split_budget > 0): those that start from the LBVH,
 /// whose spatial-median planes the pre-split cuts at (§5.2). SweepSAH, the unsplit baseline, partitions

@@ -22,8 +22,12 @@ struct MeshView {
     std::uint32_t index(std::size_t f, int k) const { return faces[3 * f + k]; }
 };
 
-/// Checks that every coordinate is finite and every index is in range. Throws std::invalid_argument
-/// naming the array and the first bad row.
+/// Checks the arrays (validate_mesh_arrays), then that every coordinate is finite and every index is in
+/// range. Throws std::invalid_argument naming the array and the first bad row.
 void validate_mesh(const MeshView& mesh);
+
+/// Checks the arrays but not their values: a pointer is set wherever its count is nonzero, and there are
+/// no more triangles than a BVH can index (int32 node and reference ids). Throws std::invalid_argument.
+void validate_mesh_arrays(const MeshView& mesh);
 
 }  // namespace trbvh

@@ -10,7 +10,8 @@ namespace trbvh {
 
 /// Non-owning views of a batch of rays: ray i starts at origins + i·origin_stride and points along
 /// directions + i·direction_stride (3 floats each; a stride of 6 reads one (N, 6) array of
-/// origin|direction rows). tmin/tmax are per ray with stride 1, or one value for all with stride 0.
+/// origin|direction rows). tmin/tmax are per ray with stride 1, or one value for all with stride 0; a null
+/// tmin means 0 and a null tmax +inf for every ray.
 struct RaysView {
     const float* origins = nullptr;
     const float* directions = nullptr;
@@ -31,9 +32,12 @@ struct HitsView {
 
 /// Closest hit of each ray within [tmin, tmax] (watertight test of Woop et al. 2013). Rays with a NaN or
 /// infinite component, a zero direction or an empty interval miss. `threads` 0 = all available.
+/// Throws std::invalid_argument when origins, directions or an output array is null for a nonzero count,
+/// or threads < 0.
 void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int threads);
 
 /// Whether each ray hits anything within [tmin, tmax] (1) or not (0); stops at the first hit found.
+/// Throws std::invalid_argument as intersect() does.
 void occluded(const Bvh& bvh, const RaysView& rays, std::uint8_t* out, int threads);
 
 }  // namespace trbvh

@@ -6,3 +6,5 @@
 #include "trbvh/bvh.hpp"
 #include "trbvh/config.hpp"
 #include "trbvh/mesh.hpp"
+#include "trbvh/trace.hpp"
+#include "trbvh/valid_triangles.hpp"

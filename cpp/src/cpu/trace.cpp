@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "cpu/parallel.hpp"
@@ -24,7 +26,24 @@ constexpr int kRaysInFlight = 8;
 Ray ray_at(const RaysView& rays, std::size_t i) {
     const float* o = rays.origins + i * rays.origin_stride;
     const float* d = rays.directions + i * rays.direction_stride;
-    return {{o[0], o[1], o[2]}, {d[0], d[1], d[2]}, rays.tmin[i * rays.tmin_stride], rays.tmax[i * rays.tmax_stride]};
+    const float tmin = rays.tmin ? rays.tmin[i * rays.tmin_stride] : 0.0f;
+    const float tmax = rays.tmax ? rays.tmax[i * rays.tmax_stride] : std::numeric_limits<float>::infinity();
+    return {{o[0], o[1], o[2]}, {d[0], d[1], d[2]}, tmin, tmax};
+}
+
+/// Throws std::invalid_argument naming `name` when a batch of `count` entries has no array.
+void require_array(const void* p, std::size_t count, const char* name) {
+    if (p == nullptr && count > 0)
+        throw std::invalid_argument(std::string(name) + ": null pointer for " + std::to_string(count) + " rays");
+}
+
+void require_threads(int threads) {
+    if (threads < 0) throw std::invalid_argument("threads must be >= 1 (or 0 for all), got " + std::to_string(threads));
+}
+
+void require_rays(const RaysView& rays) {
+    require_array(rays.origins, rays.count, "rays.origins");
+    require_array(rays.directions, rays.count, "rays.directions");
 }
 
 /// Traces every ray of `rays` and calls finish(i, walk) for each ray that could be traced and miss(i) for
@@ -82,6 +101,12 @@ void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& 
 }  // namespace
 
 void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int threads) {
+    require_rays(rays);
+    require_array(hits.t, rays.count, "hits.t");
+    require_array(hits.prim, rays.count, "hits.prim");
+    require_array(hits.u, rays.count, "hits.u");
+    require_array(hits.v, rays.count, "hits.v");
+    require_threads(threads);
     const auto miss = [&](std::size_t i) {
         hits.t[i] = std::numeric_limits<float>::infinity();
         hits.prim[i] = -1;
@@ -99,6 +124,9 @@ void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int t
 }
 
 void occluded(const Bvh& bvh, const RaysView& rays, std::uint8_t* out, int threads) {
+    require_rays(rays);
+    require_array(out, rays.count, "out");
+    require_threads(threads);
     trace_all<true>(
         bvh, rays, threads, [&](std::size_t i, const RayTraversal<true>& walk) { out[i] = walk.found; },
         [&](std::size_t i) { out[i] = 0; });

@@ -6,6 +6,7 @@
 
 namespace trbvh {
 
+/// The SAH constants of Eq. 1 and 2 (Cl = 0 throughout), the paper's values by default.
 struct SahParams {
     float ci = 1.2f;  ///< cost of traversing an internal node
     float ct = 1.0f;  ///< cost of one ray-triangle test
