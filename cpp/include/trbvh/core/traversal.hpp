@@ -37,32 +37,61 @@ TRBVH_HD void set_child_box(TraceNode& node, int c, const Aabb& box) {
     }
 }
 
+/// The ray's constants of the slab tests, made once per ray: the offsets into TraceNode::bounds of the planes
+/// it enters through on each axis and, on x86 hosts, SSE vectors of origin and inverse direction laid out as
+/// the lanes of child_slab_tests.
+struct SlabRay {
+    int enter[3];  ///< 4·axis + 2·TraceRay::enter_hi[axis]; the exit plane is at enter ^ 2
+#if defined(TRBVH_SSE_SLABS)
+    __m128 origin[3];   ///< origin[axis] in every lane
+    __m128 inverse[3];  ///< [1/dir, 1/dir, far-padded 1/dir, far-padded 1/dir] of the axis
+    __m128 tmin;
+#endif
+};
+
+TRBVH_HD SlabRay slab_ray(const TraceRay& ray) {
+    SlabRay s;
+    s.enter[0] = 2 * ray.enter_hi[0];
+    s.enter[1] = 4 + 2 * ray.enter_hi[1];
+    s.enter[2] = 8 + 2 * ray.enter_hi[2];
+#if defined(TRBVH_SSE_SLABS)
+    const float o[3] = {ray.origin.x, ray.origin.y, ray.origin.z};
+    const float near[3] = {ray.inv_dir.x, ray.inv_dir.y, ray.inv_dir.z};
+    const float far[3] = {ray.inv_dir_far.x, ray.inv_dir_far.y, ray.inv_dir_far.z};
+    for (int a = 0; a < 3; ++a) {
+        s.origin[a] = _mm_set1_ps(o[a]);
+        s.inverse[a] = _mm_setr_ps(near[a], near[a], far[a], far[a]);
+    }
+    s.tmin = _mm_set1_ps(ray.tmin);
+#endif
+    return s;
+}
+
 /// The slab tests of both children of `node` (core/intersect.hpp): bit c of the result says whether the ray
 /// meets child c's box within [tmin, tmax], and tnear[c] where it enters. On x86 hosts the two tests run
 /// side by side in SSE lanes [enter 0, enter 1, leave 0, leave 1]; maxps/minps return their second operand
 /// for a NaN just as fmax_hd/fmin_hd do, so both paths give the same answer bit for bit.
-TRBVH_HD int child_slab_tests(const TraceNode& node, const TraceRay& ray, float tmax, float tnear[2]) {
+TRBVH_HD int child_slab_tests(const TraceNode& node, const TraceRay& ray, const SlabRay& slabs, float tmax,
+                              float tnear[2]) {
     const float* b = node.bounds;
-    const int ex = 2 * ray.enter_hi[0], ey = 4 + 2 * ray.enter_hi[1], ez = 8 + 2 * ray.enter_hi[2];
 #if defined(TRBVH_SSE_SLABS)
-    const auto planes = [](const float* p, int enter) {
-        const __m128 e = _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(p + enter));
-        return _mm_loadh_pi(e, reinterpret_cast<const __m64*>(p + (enter ^ 2)));
-    };
-    const auto inverse = [](float near, float far) { return _mm_setr_ps(near, near, far, far); };
-    const __m128 tx = _mm_mul_ps(_mm_sub_ps(planes(b, ex), _mm_set1_ps(ray.origin.x)),
-                                 inverse(ray.inv_dir.x, ray.inv_dir_far.x));
-    const __m128 ty = _mm_mul_ps(_mm_sub_ps(planes(b, ey), _mm_set1_ps(ray.origin.y)),
-                                 inverse(ray.inv_dir.y, ray.inv_dir_far.y));
-    const __m128 tz = _mm_mul_ps(_mm_sub_ps(planes(b, ez), _mm_set1_ps(ray.origin.z)),
-                                 inverse(ray.inv_dir.z, ray.inv_dir_far.z));
-    const __m128 enter = _mm_max_ps(tx, _mm_max_ps(ty, _mm_max_ps(tz, _mm_set1_ps(ray.tmin))));
-    __m128 leave = _mm_min_ps(tx, _mm_min_ps(ty, _mm_min_ps(tz, _mm_set1_ps(tmax))));
+    (void)ray;
+    __m128 t[3];
+    for (int a = 0; a < 3; ++a) {
+        const float* enter = b + slabs.enter[a];
+        const float* leave = b + (slabs.enter[a] ^ 2);
+        const __m128 planes = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(enter)),
+                                           reinterpret_cast<const __m64*>(leave));
+        t[a] = _mm_mul_ps(_mm_sub_ps(planes, slabs.origin[a]), slabs.inverse[a]);
+    }
+    const __m128 enter = _mm_max_ps(t[0], _mm_max_ps(t[1], _mm_max_ps(t[2], slabs.tmin)));
+    __m128 leave = _mm_min_ps(t[0], _mm_min_ps(t[1], _mm_min_ps(t[2], _mm_set1_ps(tmax))));
     leave = _mm_movehl_ps(leave, leave);
     tnear[0] = _mm_cvtss_f32(enter);
     tnear[1] = _mm_cvtss_f32(_mm_shuffle_ps(enter, enter, _MM_SHUFFLE(1, 1, 1, 1)));
     return _mm_movemask_ps(_mm_cmple_ps(enter, leave)) & 3;
 #else
+    const int ex = slabs.enter[0], ey = slabs.enter[1], ez = slabs.enter[2];
     int mask = 0;
     for (int c = 0; c < 2; ++c) {
         const bool hit = slab_test(b[ex + c], b[ey + c], b[ez + c], b[(ex ^ 2) + c], b[(ey ^ 2) + c],
@@ -108,6 +137,7 @@ struct RefHit {
 template <bool AnyHit>
 struct RayTraversal {
     TraceRay ray;
+    SlabRay slabs;
     TraceStackEntry* stack;  ///< TraceCopy::stack_size entries, owned by the caller
     std::int32_t child, count;
     int top;
@@ -117,6 +147,7 @@ struct RayTraversal {
 
     TRBVH_HD void start(const TraceRay& r, TraceStackEntry* s) {
         ray = r;
+        slabs = slab_ray(r);
         stack = s;
         child = 0;
         count = 0;
@@ -132,7 +163,7 @@ struct RayTraversal {
             prefetch_child(node, 0, nodes, triangles);
             prefetch_child(node, 1, nodes, triangles);
             float tnear[2];
-            const int hits = child_slab_tests(node, ray, tmax, tnear);
+            const int hits = child_slab_tests(node, ray, slabs, tmax, tnear);
             if (hits == 0) return pop();
             // Nearer child first. Which one that is, and whether the other is deferred, are selected rather
             // than branched on: such branches follow the rays' random directions and mispredict.
