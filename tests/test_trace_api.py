@@ -3,7 +3,10 @@ that must miss, empty and tiny BVHs, concurrency, and the checks of bad argument
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -290,3 +293,14 @@ def test_bad_intervals_and_thread_counts_raise(soup):
         bvh.intersect(o, d, threads=0)
     with pytest.raises(TypeError, match="threads"):
         bvh.occluded(o, d, threads=1.5)
+
+
+@pytest.mark.skipif(shutil.which("nvcc") is None, reason="nvcc not found")
+def test_ray_queries_compile_as_device_code_for_sm90(tmp_path):
+    source = Path(__file__).resolve().parent / "cuda" / "trace_check.cu"
+    cmd = ["nvcc", "-arch=sm_90", "-x", "cu", "-std=c++17", "-fmad=false",
+           "-I", str(Path(__file__).resolve().parents[1] / "cpp" / "include"), "-c", str(source),
+           "-o", str(tmp_path / "trace_check.o")]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "warning" not in result.stderr.lower(), result.stderr
