@@ -1,10 +1,10 @@
 #include "cpu/treelet_batch_dp.hpp"
 
-// With GCC on x86-64 the batch DP is also compiled for x86-64-v3 (AVX2: 8 lanes in one register) and the
-// loader picks the clone the CPU runs; the arithmetic is the same IEEE single precision either way
-// (-ffp-contract=off keeps FMA out), so the results do not depend on the clone.
+// With GCC on x86-64 the batch DP is also compiled for x86-64-v4 (AVX-512: the 16 lanes in one register)
+// and x86-64-v3 (AVX2), and the loader picks the clone the CPU runs; the arithmetic is the same IEEE single
+// precision in each (-ffp-contract=off keeps FMA out), so the results do not depend on the clone.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
-#define TRBVH_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define TRBVH_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define TRBVH_SIMD_CLONES
 #endif

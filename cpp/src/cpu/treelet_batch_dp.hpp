@@ -21,7 +21,7 @@
 
 namespace trbvh::cpu {
 
-constexpr int kTreeletBatch = 8;
+constexpr int kTreeletBatch = 16;
 
 struct TreeletBatch {
     static constexpr int kSubsets = 1 << kMaxTreeletLeaves;

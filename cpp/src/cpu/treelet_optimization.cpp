@@ -109,7 +109,7 @@ void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
             }
             // (the loop's implicit barrier: every counter is set before any walk starts)
             std::vector<std::int32_t> ready;
-            // Restructures the last (up to 8) ready roots; the second child to finish hands its parent on.
+            // Restructures the last (up to kTreeletBatch) ready roots; the second child to finish hands its parent on.
             auto restructure_ready = [&]() {
                 const int k = static_cast<int>(std::min<std::size_t>(ready.size(), kTreeletBatch));
                 std::int32_t roots[kTreeletBatch];

@@ -6,7 +6,7 @@
 // it, so nothing under it changes during the round and its C(n) stays valid. The walks start at the roots
 // whose children are both below γ; a root is restructured (core/treelet.hpp) once both of its children
 // are done, after refreshing its own C(n). Roots that are ready at the same time have disjoint subtrees,
-// so each thread collects up to 8 of them and optimizes them together, one per SIMD lane
+// so each thread collects up to 16 of them and optimizes them together, one per SIMD lane
 // (cpu/treelet_batch_dp.hpp).
 //
 // The result does not depend on the thread count, on which thread reaches a node first, or on how roots
@@ -22,7 +22,7 @@ namespace trbvh::cpu {
 
 /// Which form of the treelet DP restructures the treelets; all give bit-identical trees.
 enum class TreeletForm {
-    Batched,       ///< up to 8 treelets at once in SIMD lanes (the fastest on the CPU)
+    Batched,       ///< up to 16 treelets at once in SIMD lanes (the fastest on the CPU)
     OneThread,     ///< core/treelet.hpp's one-thread form, one treelet at a time
     EmulatedWarp,  ///< the paper's warp form on a 32-lane emulation, the GPU code's oracle
 };

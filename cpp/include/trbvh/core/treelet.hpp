@@ -5,7 +5,7 @@
 // Two forms with bit-identical results: restructure_treelet(warp, ...) is the paper's one-treelet-per-warp
 // form, written once for the CPU's EmulatedWarp and for a CUDA warp; restructure_treelet(...) without a
 // warp is the same computation on one thread. The CPU backend's fast path (cpu/treelet_optimization.cpp)
-// runs the formation and reconstruction of the one-thread form around a DP over 8 treelets at once.
+// runs the formation and reconstruction of the one-thread form around a DP over 16 treelets at once.
 #pragma once
 
 #include <cstdint>

@@ -1,7 +1,7 @@
 // The optimal topology of a treelet's n leaves by dynamic programming: Algorithm 2 of the paper with the
 // partition enumeration of Algorithm 3, costs per Eq. 2 (the collapse of a subset into one leaf
 // considered), in a warp form (§4.5) and a one-thread form that give bit-identical results (and
-// cpu/treelet_batch_dp.hpp, the CPU's form over 8 treelets at once, which gives them too).
+// cpu/treelet_batch_dp.hpp, the CPU's form over 16 treelets at once, which gives them too).
 //
 // Subsets of leaves are bitmasks s; for each s with two or more leaves the DP keeps
 //   c_opt[s]  = min(Ct·A(s)·N(s), Ci·A(s) + c_opt[p] + c_opt[s∖p]) over the partitions p (Eq. 2),

@@ -57,8 +57,7 @@ TRBVH_HD void write_treelet(const TreeArrays& tree, const TreeletNodes& nodes, c
         const std::int32_t v = nodes.internal[j];
         const std::uint32_t s = topology.subset[j];
         Aabb b = Aabb::empty();
-        for (int i = 0; i < n; ++i)
-            if ((s >> i) & 1) b.grow(leaf_box[i]);
+        for (std::uint32_t rest = s; rest != 0; rest &= rest - 1) b.grow(leaf_box[lowest_lane(rest)]);
         tree.left[v] = topology.left[j];
         tree.right[v] = topology.right[j];
         tree.parent[topology.left[j]] = v;
