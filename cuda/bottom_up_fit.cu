@@ -8,7 +8,8 @@ namespace trbvh::cuda {
 
 namespace {
 
-__global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals) {
+template <bool kPlan>
+__global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
     const std::int32_t leaf = t.m - 1 + k;
@@ -16,17 +17,21 @@ __global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals) {
     t.cost[leaf] = collapsed_cost(sah, t.box[leaf].half_area(), 1);
     for (std::int32_t p = t.parent[leaf]; p >= 0; p = t.parent[p]) {
         if (!second_arrival(arrivals, p)) return;
-        refit_node(t, p, sah);
+        const float area = refit_node(t, p, sah);
+        if (kPlan) plan_collapse(t, p, area, sah, plan);
     }
 }
 
 }  // namespace
 
-void bottom_up_fit(const TreeView& tree, const SahParams& sah) {
+void bottom_up_fit(const TreeView& tree, const SahParams& sah, const CollapsePlan* plan) {
     DeviceBuffer<std::uint32_t> arrivals(tree.m > 1 ? tree.m - 1 : 1, "fit counters");
     check(cudaMemsetAsync(arrivals.data(), 0, arrivals.bytes(), backend_stream()), "fit counters");
-    fit_kernel<<<blocks_for(static_cast<std::size_t>(tree.m)), kBlockSize, 0, backend_stream()>>>(tree, sah,
-                                                                                                   arrivals.data());
+    const unsigned blocks = blocks_for(static_cast<std::size_t>(tree.m));
+    if (plan)
+        fit_kernel<true><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, arrivals.data(), *plan);
+    else
+        fit_kernel<false><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, arrivals.data(), {});
     check_launch("bottom_up_fit");
 }
 

@@ -10,10 +10,13 @@
 namespace trbvh::cuda {
 
 /// Counts an arrival at internal node `node`; true for the second one, which goes on to visit it.
-/// Acquire-release ordering makes the first walk's writes below `node` visible to the second.
+/// Every arrival releases its walk's writes; only the second acquires them (a fence after reading the
+/// first's count), so the walks that end here pay no acquire.
 __device__ __forceinline__ bool second_arrival(std::uint32_t* arrivals, std::int32_t node) {
     ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_device> counter(arrivals[node]);
-    return counter.fetch_add(1u, ::cuda::memory_order_acq_rel) != 0u;
+    if (counter.fetch_add(1u, ::cuda::memory_order_release) == 0u) return false;
+    ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
+    return true;
 }
 
 }  // namespace trbvh::cuda

@@ -30,31 +30,46 @@ void require_gpu_builder(Builder b) {
                                 "' has no CUDA implementation (device='cuda' builds: trbvh, lbvh)");
 }
 
-/// Device memory of a build: the pool's peak, with and without the sort's temporaries.
-struct MemoryWatch {
-    std::size_t start = device_memory_in_use();
-    std::size_t peak = 0;       ///< everything
-    std::size_t working = 0;    ///< everything but the sort's temporaries
+/// Device memory of a build: the pool's peak, and the peak of working memory, which leaves out the sort's
+/// temporaries (its second key/value buffers and CUB's scratch) and the output BVH (§6 counts memory so).
+class MemoryWatch {
+public:
+    MemoryWatch() : start_(device_memory_in_use()) { reset_device_memory_peak(); }
 
-    MemoryWatch() { reset_device_memory_peak(); }
-
-    /// Around the sort: the peak so far, then what the sort adds on top of what is in use.
-    void sort_begins() { peak = working = device_memory_peak(); }
+    /// Around the sort: what is in use while it runs, and the temporaries it adds on top.
+    void sort_begins() { take_peak(0); }
     void sort_ends(std::size_t in_use_during_sort, std::size_t temporaries) {
-        working = std::max(working, in_use_during_sort);
-        peak = std::max(peak, in_use_during_sort + temporaries);
+        peak_ = std::max(peak_, in_use_during_sort + temporaries);
+        working_ = std::max(working_, in_use_during_sort);
         reset_device_memory_peak();
     }
+    /// Before the collapse allocates the output.
+    void collapse_begins() { take_peak(0); }
     void finish(DeviceBvh& out) {
-        const std::size_t rest = device_memory_peak();
-        out.peak_device_bytes = std::max(peak, rest) - start;
-        out.peak_working_bytes = std::max(working, rest) - start;
+        const std::size_t output = out.num_nodes * (sizeof(Aabb) + 4 * sizeof(std::int32_t)) +
+                                   out.num_references * sizeof(std::int32_t);
+        take_peak(output);
+        out.peak_device_bytes = std::max(peak_, start_) - start_;
+        out.peak_working_bytes = std::max(working_, start_) - start_;
     }
+
+private:
+    void take_peak(std::size_t output) {
+        const std::size_t p = device_memory_peak();
+        peak_ = std::max(peak_, p);
+        working_ = std::max(working_, p > output ? p - output : 0);
+        reset_device_memory_peak();
+    }
+
+    std::size_t start_;
+    std::size_t peak_ = 0;
+    std::size_t working_ = 0;
 };
 
-/// Morton codes, sort, hierarchy and fit: the LBVH of Karras 2012 as §3.1 builds it.
+/// Morton codes, sort, hierarchy and fit: the LBVH of Karras 2012 as §3.1 builds it. With `plan` the fit
+/// also decides the collapse (for a tree that no optimization changes afterwards).
 DeviceTree build_lbvh_tree(DeviceReferences& refs, const BuildConfig& config, StageEvents& timer,
-                           MemoryWatch& memory) {
+                           MemoryWatch& memory, std::int32_t* large_bound) {
     const std::size_t m = refs.size();
     DeviceBuffer<std::uint64_t> codes(m, "Morton codes");
     DeviceBuffer<std::int32_t> order(m, "sort order");
@@ -67,13 +82,19 @@ DeviceTree build_lbvh_tree(DeviceReferences& refs, const BuildConfig& config, St
     const std::size_t in_use = device_memory_in_use();
     memory.sort_ends(in_use, radix_sort_pairs(codes, order, kMortonBits));
     timer.lap("sort");
-    DeviceTree tree(static_cast<std::int32_t>(m));
-    lbvh_hierarchy(codes.data(), order.data(), refs, tree.view());
+    // The tree takes the references' box array over when it has room for the tree's boxes too.
+    DeviceBuffer<Aabb> separate_boxes;
+    if (refs.box.size() < 2 * m) separate_boxes = std::move(refs.box);
+    DeviceTree tree(refs);
+    lbvh_hierarchy(codes.data(), order.data(), separate_boxes.size() ? separate_boxes.data() : tree.box.data(),
+                   refs.prim.data(), tree.view());
     timer.lap("hierarchy");
     codes.reset();
     order.reset();
     refs = DeviceReferences{};
-    bottom_up_fit(tree.view(), config.sah);
+    separate_boxes.reset();
+    const CollapsePlan plan{reinterpret_cast<std::int32_t*>(tree.area.data()), large_bound};
+    bottom_up_fit(tree.view(), config.sah, large_bound ? &plan : nullptr);
     timer.lap("fit");
     return tree;
 }
@@ -92,22 +113,35 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
     MemoryWatch memory;
     StageEvents timer;
 
-    validate_device_mesh(mesh);
+    // The input check's verdict is read at the first synchronize; before pre-splitting, which reads the
+    // triangles' vertices, or when there are faces but no vertices, at once.
+    const InputCheck input(mesh);
+    const auto raise_if_bad_input = [&] { input.raise_if_bad(); };
+    if (config.split_budget > 0 || mesh.num_faces == 0 || mesh.num_vertices == 0) {
+        synchronize("checking the input");
+        input.raise_if_bad();
+    }
     timer.lap("validate");
     if (mesh.num_faces > 0) {
-        DeviceReferences refs = triangle_references(mesh);
+        DeviceReferences refs = triangle_references(mesh, !(config.split_budget > 0));
         timer.lap("references");
         if (config.split_budget > 0) {  // §5; validate() admits it only for the builders that take it
             refs = presplit(mesh, std::move(refs), config.split_budget);
             timer.lap("presplit");
         }
         out.num_split_references = refs.size();
-        DeviceTree tree = build_lbvh_tree(refs, config, timer, memory);
+        const bool may_repeat = refs.size() > mesh.num_faces;
+        // The LBVH's collapse is decided by its fit; the treelets change the tree after it.
+        DeviceBuffer<std::int32_t> large_bound(config.builder == Builder::Lbvh ? 1 : 0, "large-leaf bound");
+        if (large_bound.size())
+            check(cudaMemsetAsync(large_bound.data(), 0, large_bound.bytes(), backend_stream()), "large-leaf bound");
+        DeviceTree tree = build_lbvh_tree(refs, config, timer, memory, large_bound.data());
         if (config.builder == Builder::Trbvh) {  // §3.1, Fig. 3: rounds of treelet optimization (§4)
             optimize_treelets(tree.view(), config);
             timer.lap("optimize");
         }
-        leaf_collapse(tree, config.sah, out);
+        memory.collapse_begins();
+        leaf_collapse(tree, config.sah, may_repeat, large_bound.data(), out, raise_if_bad_input);
         timer.lap("collapse");
     }
     timer.collect(out.stage_ms);

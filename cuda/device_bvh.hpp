@@ -25,7 +25,7 @@ struct DeviceBvh {
     std::size_t num_split_references = 0;     ///< references the builder partitioned (after §5)
     std::map<std::string, double> stage_ms;  ///< GPU time of each stage (CUDA events)
     std::size_t peak_device_bytes = 0;        ///< the backend pool's peak during the build, output included
-    std::size_t peak_working_bytes = 0;       ///< the same without the radix sort's temporaries
+    std::size_t peak_working_bytes = 0;       ///< the same without the radix sort's temporaries and the output
 
     /// Copies every array to the host.
     Bvh to_host() const;

@@ -27,37 +27,43 @@ struct TreeView {
 };
 
 /// Triangle references (box + triangle id): the boxes the builder partitions (§5 makes several per triangle).
+/// The boxes of m references lie in the first m entries of `box`; when it holds 2m, the tree built over
+/// them takes it over as its own box array (see DeviceTree), so that they need no memory of their own.
 struct DeviceReferences {
     DeviceBuffer<Aabb> box;
     DeviceBuffer<std::int32_t> prim;
     /// One Aabb (over doubled centroids) the LBVH's Morton grid spans, when pre-splitting chose it (§5.2);
     /// empty means the bounds of these references' doubled centroids.
     DeviceBuffer<Aabb> morton_bounds;
-    std::size_t size() const { return box.size(); }
+    std::size_t size() const { return prim.size(); }
 };
 
+/// The tree's box of node j is box[j + 1]: box[0, m) is free for the m reference boxes the tree is built
+/// from, and box[m, 2m) holds the leaves, so that the hierarchy can move the references into the leaves.
 struct DeviceTree {
     std::int32_t m = 0;
     DeviceBuffer<std::int32_t> left, right, parent;
-    DeviceBuffer<Aabb> box;
+    DeviceBuffer<Aabb> box;  ///< 2m entries, node j at j + 1
     DeviceBuffer<float> area;
     DeviceBuffer<std::int32_t> count;
     DeviceBuffer<float> cost;
     DeviceBuffer<std::int32_t> leaf_prim;
 
-    explicit DeviceTree(std::int32_t leaves)
-        : m(leaves),
-          left(leaves > 1 ? leaves - 1 : 0, "tree children"),
-          right(leaves > 1 ? leaves - 1 : 0, "tree children"),
-          parent(2 * static_cast<std::size_t>(leaves) - 1, "tree parents"),
-          box(2 * static_cast<std::size_t>(leaves) - 1, "tree boxes"),
-          area(leaves > 1 ? leaves - 1 : 0, "tree areas"),
-          count(2 * static_cast<std::size_t>(leaves) - 1, "tree counts"),
-          cost(2 * static_cast<std::size_t>(leaves) - 1, "tree costs"),
-          leaf_prim(static_cast<std::size_t>(leaves), "tree leaf triangles") {}
+    /// A tree over `refs`, taking over their box array when it has room for the tree's (2m entries).
+    explicit DeviceTree(DeviceReferences& refs)
+        : m(static_cast<std::int32_t>(refs.size())),
+          left(m > 1 ? m - 1 : 0, "tree children"),
+          right(m > 1 ? m - 1 : 0, "tree children"),
+          parent(2 * static_cast<std::size_t>(m) - 1, "tree parents"),
+          box(refs.box.size() >= 2 * refs.size() ? std::move(refs.box)
+                                                 : DeviceBuffer<Aabb>(2 * refs.size(), "tree boxes")),
+          area(m > 1 ? m - 1 : 0, "tree areas"),
+          count(2 * static_cast<std::size_t>(m) - 1, "tree counts"),
+          cost(2 * static_cast<std::size_t>(m) - 1, "tree costs"),
+          leaf_prim(static_cast<std::size_t>(m), "tree leaf triangles") {}
 
     TreeView view() const {
-        return {m, left.data(), right.data(), parent.data(), box.data(), area.data(), count.data(), cost.data(),
+        return {m, left.data(), right.data(), parent.data(), box.data() + 1, area.data(), count.data(), cost.data(),
                 leaf_prim.data()};
     }
 };

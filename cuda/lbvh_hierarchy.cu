@@ -26,10 +26,10 @@ __global__ void hierarchy_kernel(const std::uint64_t* codes, const std::int32_t*
 
 }  // namespace
 
-void lbvh_hierarchy(const std::uint64_t* sorted_codes, const std::int32_t* sorted_refs, const DeviceReferences& refs,
-                    const TreeView& tree) {
+void lbvh_hierarchy(const std::uint64_t* sorted_codes, const std::int32_t* sorted_refs, const Aabb* ref_box,
+                    const std::int32_t* ref_prim, const TreeView& tree) {
     hierarchy_kernel<<<blocks_for(static_cast<std::size_t>(tree.m)), kBlockSize, 0, backend_stream()>>>(
-        sorted_codes, sorted_refs, refs.box.data(), refs.prim.data(), tree);
+        sorted_codes, sorted_refs, ref_box, ref_prim, tree);
     check_launch("lbvh_hierarchy");
 }
 

@@ -1,5 +1,7 @@
 // Stage 3 on the GPU: the LBVH topology of Karras 2012 from the sorted Morton codes, one thread per
 // internal node (core/karras_hierarchy.hpp); leaf k takes the box and triangle of sorted reference k.
+// The reference boxes are read from `ref_box`, which may be the first m entries of the tree's own box
+// array (DeviceTree), which the leaves' boxes do not overlap.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +10,7 @@
 
 namespace trbvh::cuda {
 
-void lbvh_hierarchy(const std::uint64_t* sorted_codes, const std::int32_t* sorted_refs, const DeviceReferences& refs,
-                    const TreeView& tree);
+void lbvh_hierarchy(const std::uint64_t* sorted_codes, const std::int32_t* sorted_refs, const Aabb* ref_box,
+                    const std::int32_t* ref_prim, const TreeView& tree);
 
 }  // namespace trbvh::cuda

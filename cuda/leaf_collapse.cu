@@ -1,7 +1,10 @@
 #include <cub/device/device_scan.cuh>
 #include <cub/device/device_segmented_sort.cuh>
 
+#include <cuda/atomic>
+
 #include "bottom_up_walk.cuh"
+#include "collapse_plan.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "leaf_collapse.cuh"
@@ -11,48 +14,14 @@ namespace trbvh::cuda {
 
 namespace {
 
-/// Leaves of up to this many references are gathered, sorted and merged by one thread in registers;
-/// larger ones go through CUB's segmented sort.
-constexpr std::int32_t kThreadSortMax = 32;
-
-/// Bottom-up: whether Eq. 2 picks the leaf case at each node, and the size of each node's final subtree.
-__global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals, std::uint8_t* collapse,
-                              std::int32_t* final_size) {
+/// Bottom-up: the collapse decision of every internal node (collapse_plan.cuh).
+__global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
-    const std::int32_t leaf = t.m - 1 + k;
-    collapse[leaf] = 1;
-    final_size[leaf] = 1;
-    for (std::int32_t p = t.parent[leaf]; p >= 0; p = t.parent[p]) {
+    for (std::int32_t p = t.parent[t.m - 1 + k]; p >= 0; p = t.parent[p]) {
         if (!second_arrival(arrivals, p)) return;
-        const std::int32_t l = t.left[p], r = t.right[p];
-        const bool as_leaf = prefers_leaf(sah, t.area[p], t.count[p], t.cost[l], t.cost[r]);
-        collapse[p] = as_leaf;
-        final_size[p] = as_leaf ? 1 : 1 + final_size[l] + final_size[r];
+        plan_collapse(t, p, t.area[p], sah, plan);
     }
-}
-
-/// Pre-order index and reference offset of every node that becomes a final node (no ancestor collapses):
-/// walking up, a right child adds its left sibling's final subtree (and references) to both.
-__global__ void preorder_positions(TreeView t, const std::uint8_t* collapse, const std::int32_t* final_size,
-                                   std::int32_t* source, std::int32_t* prim_start) {
-    const std::int32_t v = blockIdx.x * blockDim.x + threadIdx.x;
-    if (v >= t.num_nodes()) return;
-    std::int32_t index = 0, refs = 0;
-    for (std::int32_t c = v; c != 0;) {
-        const std::int32_t p = t.parent[c];
-        if (collapse[p]) return;
-        const std::int32_t l = t.left[p];
-        if (c == l) {
-            index += 1;
-        } else {
-            index += 1 + final_size[l];
-            refs += t.count[l];
-        }
-        c = p;
-    }
-    source[index] = v;
-    prim_start[index] = refs;
 }
 
 /// Visits the leaves of the subtree under `root` left to right without a stack (parent links lead back).
@@ -75,64 +44,98 @@ struct LargeLeaves {
     std::int32_t* end;
 };
 
-/// Writes final node i: its box and children, and for a leaf its references (sorted, repeats merged, when
-/// small enough). `freed[i]` is the number of slots merging left empty in node i's range.
-__global__ void emit_nodes(TreeView t, std::int32_t num_final, const std::int32_t* source,
-                           const std::uint8_t* collapse, const std::int32_t* final_size, Aabb* box, std::int32_t* left,
-                           std::int32_t* right, const std::int32_t* prim_start, std::int32_t* prim_count,
-                           std::int32_t* gathered, std::int32_t* freed, LargeLeaves large) {
-    const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= num_final) return;
-    const std::int32_t v = source[i];
-    box[i] = t.box[v];
-    if (!collapse[v]) {
-        left[i] = i + 1;
-        right[i] = i + 1 + final_size[t.left[v]];
-        prim_count[i] = 0;
-        freed[i] = 0;
-        return;
-    }
-    left[i] = right[i] = -1;
-    const std::int32_t start = prim_start[i], n = t.count[v];
-    std::int32_t* out = gathered + start;
+struct EmitArgs {
+    TreeView t;
+    const std::int32_t* final_size;
+    std::int32_t num_final;
+    Aabb* box;
+    std::int32_t* left;  ///< also the mailbox: the intermediate node of final node i, -1 until handed over
+    std::int32_t* right;
+    std::int32_t* prim_start;
+    std::int32_t* prim_count;
+    std::int32_t* gathered;
+    std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
+    LargeLeaves large;
+};
+
+using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
+
+/// A final leaf: its references, sorted with repeats merged (large ones are sorted later by CUB).
+__device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std::int32_t start) {
+    a.left[i] = a.right[i] = -1;
+    const std::int32_t n = a.t.count[v];
+    std::int32_t* out = a.gathered + start;
     if (n > kThreadSortMax) {
         std::int32_t k = 0;
-        for_each_leaf(t, v, [&](std::int32_t prim) { out[k++] = prim; });
-        const std::int32_t j = atomicAdd(large.count, 1);
-        large.node[j] = i;
-        large.begin[j] = start;
-        large.end[j] = start + n;
-        prim_count[i] = n;
-        freed[i] = 0;
+        for_each_leaf(a.t, v, [&](std::int32_t prim) { out[k++] = prim; });
+        const std::int32_t j = atomicAdd(a.large.count, 1);
+        a.large.node[j] = i;
+        a.large.begin[j] = start;
+        a.large.end[j] = start + n;
+        a.prim_count[i] = n;
+        if (a.freed) a.freed[i] = 0;
         return;
     }
     std::int32_t buf[kThreadSortMax];
     std::int32_t k = 0;
-    for_each_leaf(t, v, [&](std::int32_t prim) { buf[k++] = prim; });
-    for (std::int32_t a = 1; a < n; ++a) {
-        const std::int32_t prim = buf[a];
-        std::int32_t j = a;
+    for_each_leaf(a.t, v, [&](std::int32_t prim) { buf[k++] = prim; });
+    for (std::int32_t b = 1; b < n; ++b) {
+        const std::int32_t prim = buf[b];
+        std::int32_t j = b;
         for (; j > 0 && buf[j - 1] > prim; --j) buf[j] = buf[j - 1];
         buf[j] = prim;
     }
     std::int32_t unique = 0;
     for (std::int32_t j = 0; j < n; ++j)
         if (j == 0 || buf[j] != buf[j - 1]) out[unique++] = buf[j];
-    prim_count[i] = unique;
-    freed[i] = n - unique;
+    a.prim_count[i] = unique;
+    if (a.freed) a.freed[i] = n - unique;
+}
+
+/// Emits the final nodes in pre-order. Thread t takes indices t, t + T, ... in increasing order; a node's
+/// parent has a smaller index, so the smallest index not yet emitted can always proceed and, with every
+/// thread of the grid resident, the waiting ends.
+__global__ void emit_tree(EmitArgs a) {
+    const std::int32_t stride = gridDim.x * blockDim.x;
+    for (std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < a.num_final; i += stride) {
+        std::int32_t v = 0, start = 0;
+        if (i == 0) {
+            a.prim_start[0] = 0;
+        } else {
+            Mailbox mailbox(a.left[i]);
+            while ((v = mailbox.load(::cuda::memory_order_acquire)) < 0) {
+            }
+            start = a.prim_start[i];
+        }
+        a.box[i] = a.t.box[v];
+        if (final_size_of(a.t, a.final_size, v) == 1) {
+            emit_leaf(a, i, v, start);
+            continue;
+        }
+        const std::int32_t l = a.t.left[v], r = a.t.right[v];
+        const std::int32_t li = i + 1, ri = li + final_size_of(a.t, a.final_size, l);
+        a.left[i] = li;
+        a.right[i] = ri;
+        a.prim_count[i] = 0;
+        if (a.freed) a.freed[i] = 0;
+        a.prim_start[li] = start;
+        a.prim_start[ri] = start + a.t.count[l];
+        Mailbox(a.left[li]).store(l, ::cuda::memory_order_release);
+        Mailbox(a.left[ri]).store(r, ::cuda::memory_order_release);
+    }
 }
 
 /// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `gathered`.
-__global__ void merge_large_leaves(std::int32_t num_large, LargeLeaves large, const std::int32_t* sorted,
+__global__ void merge_large_leaves(std::int32_t capacity, LargeLeaves large, const std::int32_t* sorted,
                                    std::int32_t* gathered, std::int32_t* prim_count, std::int32_t* freed) {
     const std::int32_t j = blockIdx.x * blockDim.x + threadIdx.x;
-    if (j >= num_large) return;
+    if (j >= capacity || j >= *large.count) return;
     const std::int32_t b = large.begin[j], e = large.end[j];
     std::int32_t unique = 0;
     for (std::int32_t k = b; k < e; ++k)
         if (k == b || sorted[k] != sorted[k - 1]) gathered[b + unique++] = sorted[k];
     prim_count[large.node[j]] = unique;
-    freed[large.node[j]] = (e - b) - unique;
+    if (freed) freed[large.node[j]] = (e - b) - unique;
 }
 
 /// Moves every range left by the slots freed before it (a node's subtree follows it in pre-order).
@@ -148,41 +151,72 @@ __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed
         for (std::int32_t k = 0; k < prim_count[i]; ++k) prim_ids[new_start + k] = gathered[old_start + k];
 }
 
-template <class T>
-T read_one(const T* device_value, const char* what) {
-    T v;
-    check(cudaMemcpyAsync(&v, device_value, sizeof(T), cudaMemcpyDeviceToHost, backend_stream()), what);
-    synchronize(what);
-    return v;
+/// Blocks of emit_tree that fit on the device at once (the kernel waits on other threads' results).
+unsigned resident_emit_blocks() {
+    static const unsigned blocks = [] {
+        int device = 0, sms = 0, per_sm = 0;
+        check(cudaGetDevice(&device), "cudaGetDevice");
+        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device), "cudaDeviceGetAttribute");
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, emit_tree, kBlockSize, 0),
+              "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
+        return static_cast<unsigned>(sms * per_sm);
+    }();
+    return blocks;
 }
 
-void inclusive_sum(const std::int32_t* in, std::int32_t* out, std::int32_t n) {
+void sort_large_leaves(std::int32_t capacity, const LargeLeaves& large, std::int32_t m, DeviceBvh& out,
+                       std::int32_t* gathered, std::int32_t* freed) {
+    cudaStream_t s = backend_stream();
+    DeviceBuffer<std::int32_t> sorted(m, "sorted large leaves");
     std::size_t bytes = 0;
-    check(cub::DeviceScan::InclusiveSum(nullptr, bytes, in, out, n, backend_stream()), "cub::DeviceScan");
-    DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
-    check(cub::DeviceScan::InclusiveSum(temp.data(), bytes, in, out, n, backend_stream()), "cub::DeviceScan");
+    check(cub::DeviceSegmentedSort::SortKeys(nullptr, bytes, gathered, sorted.data(), m, capacity, large.begin,
+                                             large.end, s),
+          "cub::DeviceSegmentedSort");
+    DeviceBuffer<unsigned char> temp(bytes, "segmented sort temporaries");
+    check(cub::DeviceSegmentedSort::SortKeys(temp.data(), bytes, gathered, sorted.data(), m, capacity, large.begin,
+                                             large.end, s),
+          "cub::DeviceSegmentedSort");
+    merge_large_leaves<<<blocks_for(capacity), kBlockSize, 0, s>>>(capacity, large, sorted.data(), gathered,
+                                                                   out.prim_count.data(), freed);
+    check_launch("merge_large_leaves");
 }
 
 }  // namespace
 
-void leaf_collapse(DeviceTree& tree, const SahParams& sah, DeviceBvh& out) {
+void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, const std::int32_t* planned_large_bound,
+                   DeviceBvh& out, const std::function<void()>& after_first_sync) {
     const TreeView t = tree.view();
     const std::int32_t m = t.m;
     out.num_nodes = out.num_references = 0;
-    if (m == 0) return;
-    cudaStream_t s = backend_stream();
-    const std::size_t nodes = static_cast<std::size_t>(t.num_nodes());
-
-    DeviceBuffer<std::uint8_t> collapse(nodes, "collapse flags");
-    DeviceBuffer<std::int32_t> final_size(nodes, "final subtree sizes");
-    {
-        DeviceBuffer<std::uint32_t> arrivals(m > 1 ? m - 1 : 1, "collapse counters");
-        check(cudaMemsetAsync(arrivals.data(), 0, arrivals.bytes(), s), "collapse counters");
-        collapse_plan<<<blocks_for(m), kBlockSize, 0, s>>>(t, sah, arrivals.data(), collapse.data(), final_size.data());
-        check_launch("collapse_plan");
+    if (m == 0) {
+        after_first_sync();
+        return;
     }
-    const std::int32_t num_final = read_one(final_size.data(), "reading the final node count");
-    tree.area.reset();
+    cudaStream_t s = backend_stream();
+
+    // Final subtree sizes take the place of the areas, which nothing reads afterwards.
+    auto* final_size = reinterpret_cast<std::int32_t*>(tree.area.data());
+    std::int32_t num_final = 1, large_bound = 0;
+    {
+        DeviceBuffer<std::int32_t> counters(planned_large_bound ? 0 : m, "collapse counters");  // bound, arrivals
+        if (!planned_large_bound) {
+            check(cudaMemsetAsync(counters.data(), 0, counters.bytes(), s), "collapse counters");
+            collapse_plan<<<blocks_for(m), kBlockSize, 0, s>>>(
+                t, sah, reinterpret_cast<std::uint32_t*>(counters.data() + 1), {final_size, counters.data()});
+            check_launch("collapse_plan");
+        }
+        std::uint64_t* words = pinned_words() + kPinnedCollapse;
+        check(cudaMemcpyAsync(words, planned_large_bound ? planned_large_bound : counters.data(), sizeof(std::int32_t),
+                              cudaMemcpyDeviceToHost, s),
+              "reading the collapse counts");
+        if (m > 1)
+            check(cudaMemcpyAsync(words + 1, final_size, sizeof(std::int32_t), cudaMemcpyDeviceToHost, s),
+                  "reading the collapse counts");
+        synchronize("reading the collapse counts");
+        after_first_sync();
+        large_bound = *reinterpret_cast<const std::int32_t*>(words);
+        if (m > 1) num_final = *reinterpret_cast<const std::int32_t*>(words + 1);
+    }
     tree.cost.reset();
 
     out.box = DeviceBuffer<Aabb>(num_final, "BVH boxes");
@@ -191,43 +225,39 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, DeviceBvh& out) {
     out.prim_start = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.prim_count = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.num_nodes = static_cast<std::size_t>(num_final);
-    DeviceBuffer<std::int32_t> source(num_final, "collapse sources");
-    preorder_positions<<<blocks_for(nodes), kBlockSize, 0, s>>>(t, collapse.data(), final_size.data(), source.data(),
-                                                                out.prim_start.data());
-    check_launch("preorder_positions");
-
     DeviceBuffer<std::int32_t> gathered(m, "gathered references");
-    DeviceBuffer<std::int32_t> freed(num_final, "merged slots");
-    const std::int32_t max_large = m / (kThreadSortMax + 1) + 1;
-    DeviceBuffer<std::int32_t> large_buf(3 * static_cast<std::size_t>(max_large) + 1, "large leaves");
-    LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + max_large,
-                      large_buf.data() + 1 + 2 * max_large};
-    check(cudaMemsetAsync(large.count, 0, sizeof(std::int32_t), s), "large leaves");
-    emit_nodes<<<blocks_for(num_final), kBlockSize, 0, s>>>(
-        t, num_final, source.data(), collapse.data(), final_size.data(), out.box.data(), out.left.data(),
-        out.right.data(), out.prim_start.data(), out.prim_count.data(), gathered.data(), freed.data(), large);
-    check_launch("emit_nodes");
+    DeviceBuffer<std::int32_t> freed(may_repeat ? num_final : 0, "merged slots");
+    DeviceBuffer<std::int32_t> large_buf(1 + 3 * static_cast<std::size_t>(large_bound), "large leaves");
+    const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
+                            large_buf.data() + 1 + 2 * large_bound};
+    check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
+    check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
+    const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
+    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
+                                             out.right.data(), out.prim_start.data(), out.prim_count.data(),
+                                             gathered.data(), freed.data(), large});
+    check_launch("emit_tree");
+    if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, gathered.data(), freed.data());
 
-    const std::int32_t num_large = read_one(large.count, "reading the large leaf count");
-    if (num_large > 0) {
-        DeviceBuffer<std::int32_t> sorted(m, "sorted large leaves");
-        std::size_t bytes = 0;
-        check(cub::DeviceSegmentedSort::SortKeys(nullptr, bytes, gathered.data(), sorted.data(), m, num_large,
-                                                 large.begin, large.end, s),
-              "cub::DeviceSegmentedSort");
-        DeviceBuffer<unsigned char> temp(bytes, "segmented sort temporaries");
-        check(cub::DeviceSegmentedSort::SortKeys(temp.data(), bytes, gathered.data(), sorted.data(), m, num_large,
-                                                 large.begin, large.end, s),
-              "cub::DeviceSegmentedSort");
-        merge_large_leaves<<<blocks_for(num_large), kBlockSize, 0, s>>>(num_large, large, sorted.data(),
-                                                                        gathered.data(), out.prim_count.data(),
-                                                                        freed.data());
-        check_launch("merge_large_leaves");
+    out.num_references = static_cast<std::size_t>(m);
+    if (!may_repeat) {  // every reference is another triangle: nothing merged, nothing to compact
+        out.prim_ids = std::move(gathered);
+        return;
     }
-
     DeviceBuffer<std::int32_t> freed_inclusive(num_final, "merged slot sums");
-    inclusive_sum(freed.data(), freed_inclusive.data(), num_final);
-    const std::int32_t total_freed = read_one(freed_inclusive.data() + (num_final - 1), "reading the merged slots");
+    {
+        std::size_t bytes = 0;
+        check(cub::DeviceScan::InclusiveSum(nullptr, bytes, freed.data(), freed_inclusive.data(), num_final, s),
+              "cub::DeviceScan");
+        DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
+        check(cub::DeviceScan::InclusiveSum(temp.data(), bytes, freed.data(), freed_inclusive.data(), num_final, s),
+              "cub::DeviceScan");
+    }
+    std::int32_t total_freed = 0;
+    check(cudaMemcpyAsync(&total_freed, freed_inclusive.data() + (num_final - 1), sizeof(total_freed),
+                          cudaMemcpyDeviceToHost, s),
+          "reading the merged slots");
+    synchronize("reading the merged slots");
     out.num_references = static_cast<std::size_t>(m - total_freed);
     if (total_freed == 0) {
         out.prim_ids = std::move(gathered);

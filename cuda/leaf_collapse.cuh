@@ -2,18 +2,27 @@
 // (and no ancestor does) into one leaf, gather its references into a contiguous range, and emit the
 // final BVH in depth-first pre-order: exactly the arrays of the CPU's cpu::leaf_collapse.
 //
-// No atomic counter decides a position: a final node's pre-order index and its reference offset follow
-// from the sizes of the final subtrees left of its path to the root, which each node sums on its own
-// walk up. A leaf's triangle ids are sorted and repeats of one triangle merged (§3.1, pre-splitting
-// makes them), then the ranges are compacted by a scan of the freed slots.
+// No atomic counter decides a position. A bottom-up pass finds each node's final subtree size; then the
+// final nodes are emitted in pre-order by a persistent kernel: the thread of final node i, once its
+// parent has handed it its intermediate node and reference offset through a mailbox, writes the node
+// and hands its children theirs (the left child is i + 1, the right one follows the left's subtree).
+// A leaf's triangle ids are sorted and repeats of one triangle merged (§3.1; only pre-splitting makes
+// them), and with repeats the ranges are compacted by a scan of the freed slots.
 #pragma once
+
+#include <functional>
 
 #include "device_bvh.hpp"
 #include "device_tree.cuh"
 
 namespace trbvh::cuda {
 
-/// Frees the tree's areas and costs once the collapse has read them, before the output is allocated.
-void leaf_collapse(DeviceTree& tree, const SahParams& sah, DeviceBvh& out);
+/// `may_repeat`: whether a triangle can have several references (pre-splitting). `planned_large_bound`:
+/// when the fit has already decided the collapse (collapse_plan.cuh), its bound of large leaves in device
+/// memory; null to decide here. `after_first_sync` runs right after the first host synchronization (the
+/// input check waits for it). Frees the tree's costs and reuses its areas once read, before the output is
+/// allocated.
+void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, const std::int32_t* planned_large_bound,
+                   DeviceBvh& out, const std::function<void()>& after_first_sync);
 
 }  // namespace trbvh::cuda

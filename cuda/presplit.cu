@@ -409,15 +409,15 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
         src = {nullptr, nullptr, nullptr, overflow.data(), host[0]};
     }
 
+    // Close the gaps that pieces too thin to cut left, keeping the order, into a box array with room for
+    // the tree's boxes too (DeviceTree takes it over).
+    triangles = DeviceReferences{};
+    overflow.reset();
+    overflow_next.reset();
+    offset.reset();
     DeviceReferences out;
     out.morton_bounds = std::move(grid_bounds);
-    if (reference_count == slots) {
-        out.box = std::move(box);
-        out.prim = std::move(prim);
-        return out;
-    }
-    // Pieces too thin to cut left slots unused: close the gaps, keeping the order.
-    out.box = DeviceBuffer<Aabb>(reference_count, "split reference boxes");
+    out.box = DeviceBuffer<Aabb>(2 * static_cast<std::size_t>(reference_count), "split reference boxes");
     out.prim = DeviceBuffer<std::int32_t>(reference_count, "split reference triangles");
     gather_filled<<<blocks_for(slots), kBlockSize, 0, s>>>(slots, filled.data(), index.data(), box.data(), prim.data(),
                                                            out.box.data(), out.prim.data());

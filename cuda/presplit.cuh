@@ -16,7 +16,8 @@
 namespace trbvh::cuda {
 
 /// The references after pre-splitting with budget β (at most ⌊β·m⌋ more than the m triangles); their
-/// morton_bounds is the grid of the unsplit triangles, whose planes the splits follow (§5.2).
+/// morton_bounds is the grid of the unsplit triangles, whose planes the splits follow (§5.2), and their
+/// box array has room for the tree's boxes (DeviceTree).
 DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles, float beta);
 
 }  // namespace trbvh::cuda

@@ -56,6 +56,15 @@ void wait_for_stream(std::uintptr_t producer) {
 
 void synchronize(const char* what) { check(cudaStreamSynchronize(backend_stream()), what); }
 
+std::uint64_t* pinned_words() {
+    thread_local std::uint64_t* words = [] {
+        void* p = nullptr;
+        check(cudaMallocHost(&p, kPinnedWords * sizeof(std::uint64_t)), "cudaMallocHost");
+        return static_cast<std::uint64_t*>(p);
+    }();
+    return words;
+}
+
 void* device_allocate(std::size_t bytes, const char* what) {
     void* p = nullptr;
     cudaError_t err = cudaMallocFromPoolAsync(&p, bytes, backend().pool, backend_stream());

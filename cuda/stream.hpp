@@ -14,4 +14,9 @@ cudaStream_t backend_stream();
 /// Waits until the backend's stream is idle; throws on an error of the work it ran.
 void synchronize(const char* what);
 
+/// Pinned host words of the calling thread, for device values copied down without waiting; they hold
+/// the values after the next synchronize. Each user owns a fixed slot.
+enum PinnedSlot { kPinnedInputCheck = 0, kPinnedCollapse = 2, kPinnedWords = 4 };
+std::uint64_t* pinned_words();
+
 }  // namespace trbvh::cuda

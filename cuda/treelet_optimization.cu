@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 
 #include "bottom_up_walk.cuh"
 #include "cuda_check.hpp"
@@ -13,7 +14,10 @@ namespace trbvh::cuda {
 
 namespace {
 
-constexpr int kWarpsPerBlock = kBlockSize / kWarpWidth;
+// Small blocks: a block's registers and shared memory stay taken until its last warp ends, and the walks of
+// a block's warps end at very different heights of the tree.
+constexpr int kTreeletBlock = 64;
+constexpr int kWarpsPerBlock = kTreeletBlock / kWarpWidth;
 static_assert(sizeof(SubsetSchedule) % 4 == 0 && alignof(SubsetSchedule) <= 4, "copied as 32-bit words");
 
 TreeArrays tree_arrays(const TreeView& t) {
@@ -22,8 +26,8 @@ TreeArrays tree_arrays(const TreeView& t) {
 
 /// One round: thread k walks up from leaf k. `n` is a template parameter so that the treelet code's
 /// loops over leaves unroll and its small arrays stay in registers.
-template <int N>
-__global__ void __launch_bounds__(kBlockSize) treelet_round(TreeArrays t, std::int32_t m, SahParams sah,
+template <int N, int MinBlocks>
+__global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeArrays t, std::int32_t m, SahParams sah,
                                                             std::int32_t min_count, SubsetSchedule schedule_in,
                                                             std::uint32_t* arrivals) {
     // The schedule in shared memory (raw storage: a __shared__ object cannot run its initializers).
@@ -67,8 +71,17 @@ __global__ void __launch_bounds__(kBlockSize) treelet_round(TreeArrays t, std::i
 template <int N>
 void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_count, const SubsetSchedule& schedule,
                   std::uint32_t* arrivals) {
-    treelet_round<N><<<blocks_for(static_cast<std::size_t>(tree.m)), kBlockSize, 0, backend_stream()>>>(
-        tree_arrays(tree), tree.m, sah, min_count, schedule, arrivals);
+    const unsigned blocks = blocks_for(static_cast<std::size_t>(tree.m), kTreeletBlock);
+    if constexpr (N == 7) {
+        if (std::getenv("TRBVH_EXPERIMENT_OCCUPANCY")) {
+            treelet_round<N, 24><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), tree.m, sah,
+                                                                                 min_count, schedule, arrivals);
+            check_launch("treelet_round");
+            return;
+        }
+    }
+    treelet_round<N, 1><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), tree.m, sah, min_count,
+                                                                        schedule, arrivals);
     check_launch("treelet_round");
 }
 

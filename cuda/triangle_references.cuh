@@ -6,6 +6,8 @@
 
 namespace trbvh::cuda {
 
-DeviceReferences triangle_references(const DeviceMeshView& mesh);
+/// Needs at least one vertex when there are faces (an index out of range reads vertex 0). With
+/// `room_for_tree` the box array has 2m entries, for the tree to take over (DeviceTree).
+DeviceReferences triangle_references(const DeviceMeshView& mesh, bool room_for_tree);
 
 }  // namespace trbvh::cuda

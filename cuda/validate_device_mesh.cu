@@ -56,12 +56,14 @@ void require_device_readable(const void* p, std::size_t rows, const char* name) 
 
 }  // namespace
 
-void validate_device_mesh(const DeviceMeshView& mesh) {
+InputCheck::InputCheck(const DeviceMeshView& mesh) : mesh_(mesh) {
     if (mesh.num_faces > 0 && mesh.num_faces >= static_cast<std::size_t>(INT32_MAX / 2))
         throw std::invalid_argument("faces: " + std::to_string(mesh.num_faces) +
                                     " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
     require_device_readable(mesh.vertices, mesh.num_vertices, "vertices");
     require_device_readable(mesh.faces, mesh.num_faces, "faces");
+    Row* result = reinterpret_cast<Row*>(pinned_words() + kPinnedInputCheck);
+    result[0] = result[1] = kNoRow;
     const Row rows = mesh.num_vertices > mesh.num_faces ? mesh.num_vertices : mesh.num_faces;
     if (rows == 0) return;
     DeviceBuffer<Row> first_bad(2, "input validation");
@@ -69,10 +71,13 @@ void validate_device_mesh(const DeviceMeshView& mesh) {
     find_first_bad_rows<<<blocks_for(rows), kBlockSize, 0, backend_stream()>>>(
         mesh.vertices, mesh.num_vertices, mesh.faces, mesh.num_faces, first_bad.data());
     check_launch("find_first_bad_rows");
-    Row bad[2];
-    check(cudaMemcpyAsync(bad, first_bad.data(), sizeof(bad), cudaMemcpyDeviceToHost, backend_stream()),
+    check(cudaMemcpyAsync(result, first_bad.data(), first_bad.bytes(), cudaMemcpyDeviceToHost, backend_stream()),
           "input validation");
-    synchronize("input validation");
+}
+
+void InputCheck::raise_if_bad() const {
+    const Row* bad = reinterpret_cast<const Row*>(pinned_words() + kPinnedInputCheck);
+    const DeviceMeshView& mesh = mesh_;
     if (bad[0] != kNoRow) {
         float p[3];
         copy_row(p, mesh.vertices, bad[0]);
