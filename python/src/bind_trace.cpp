@@ -51,20 +51,23 @@ void bind_trace(py::module_& m) {
     m.def(
         "intersect",
         [](const Bvh& bvh, const py::array& origins, const py::array& directions, const py::array& tmin,
-           const py::array& tmax, int threads) {
+           const py::array& tmax, int threads, bool count_steps) -> py::tuple {
             const RaysView rays = rays_view(origins, directions, tmin, tmax);
             const auto n = static_cast<py::ssize_t>(rays.count);
             py::array_t<float> t(n), u(n), v(n);
-            py::array_t<std::int32_t> prim(n);
-            const HitsView hits{t.mutable_data(), prim.mutable_data(), u.mutable_data(), v.mutable_data()};
+            py::array_t<std::int32_t> prim(n), steps(count_steps ? n : 0);
+            const HitsView hits{t.mutable_data(), prim.mutable_data(), u.mutable_data(), v.mutable_data(),
+                                count_steps ? steps.mutable_data() : nullptr};
             {
                 py::gil_scoped_release release;
                 intersect(bvh, rays, hits, threads);
             }
+            if (count_steps) return py::make_tuple(t, prim, u, v, steps);
             return py::make_tuple(t, prim, u, v);
         },
         py::arg("bvh"), py::arg("origins"), py::arg("directions"), py::arg("tmin"), py::arg("tmax"),
-        py::arg("threads"), "Closest hits: (t, prim, u, v) arrays.");
+        py::arg("threads"), py::arg("count_steps") = false,
+        "Closest hits: (t, prim, u, v) arrays, and the traversal steps per ray when count_steps.");
 
     m.def(
         "occluded",

@@ -8,6 +8,6 @@ PYBIND11_MODULE(_core, m) {
     trbvh::python::bind_build_info(m);
     trbvh::python::bind_cuda(m);
     trbvh::python::bind_presplit(m);
-    trbvh::python::bind_treelet(m);
     trbvh::python::bind_trace(m);
+    trbvh::python::bind_treelet(m);
 }

@@ -3,6 +3,7 @@ Construction of High-Quality Bounding Volume Hierarchies" (HPG 2013)."""
 
 from . import _core, rays
 from .bvh import BUILDERS, Bvh, build
+from .calibration import calibrate
 from .demo import demo_scene
 from .hits import Hits
 from .info import build_info, cuda_available
@@ -11,4 +12,4 @@ from .treelet import optimal_treelet
 
 __version__ = "0.1.0"
 
-__all__ = ["BUILDERS", "Bvh", "Hits", "Mesh", "build", "build_info", "cuda_available", "demo_scene", "load_mesh", "optimal_treelet", "rays", "_core"]
+__all__ = ["BUILDERS", "Bvh", "Hits", "calibrate", "Mesh", "build", "build_info", "cuda_available", "demo_scene", "load_mesh", "optimal_treelet", "rays", "_core"]

@@ -21,6 +21,8 @@ class Bvh:
     triangle of each reference.
     """
 
+    _auto: dict | None = None  # builder="auto": why it chose this builder (stats["auto"])
+
     def __init__(self, native, vertices: np.ndarray, faces: np.ndarray):
         self._native = native
         self._vertices = vertices
@@ -52,22 +54,26 @@ class Bvh:
             "depth": int(n.depth),
             "times_ms": times,
             "total_ms": float(sum(times.values())),
+            **({"auto": self._auto} if self._auto is not None else {}),
         }
 
     def to_numpy(self) -> dict:
         """The tree as numpy arrays (copies): bounds, children, prim_start, prim_count, prim_ids."""
         return self._native.to_numpy()
 
-    def intersect(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None) -> Hits:
+    def intersect(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None,
+                  count_steps: bool = False) -> Hits:
         """Closest hit of each ray origin + t·direction with tmin <= t <= tmax (t in units of |direction|).
 
         origins, directions: (N, 3) arrays; or one (N, 6) array of origin|direction rows as ``origins`` with
         directions None. tmin, tmax: scalars or (N,) arrays. Rays with a NaN or infinite component or a zero
         direction miss. The triangle test is watertight (Woop, Benthin & Wald 2013). threads: None for all.
+        count_steps: also return each ray's traversal steps (nodes visited, leaves included) as Hits.steps.
         """
         o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
-        t, prim, u, v = _core.intersect(self._native, o, d, lo, hi, _validate.threads(threads))
-        return Hits(t, prim, u, v)
+        if not isinstance(count_steps, (bool, np.bool_)):
+            raise TypeError(f"count_steps: expected a bool, got {type(count_steps).__name__}")
+        return Hits(*_core.intersect(self._native, o, d, lo, hi, _validate.threads(threads), bool(count_steps)))
 
     def occluded(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None) -> np.ndarray:
         """bool (N,): whether each ray hits anything with tmin <= t <= tmax. Arguments as for intersect()."""
@@ -83,7 +89,7 @@ class Bvh:
 def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treelet_size: int = 7,
           rounds: int = 3, gamma: int = 7, gamma_growth: int = 2, split_budget: float = 0.0,
           threads: int | None = None, ci: float = 1.2, ct: float = 1.0, sbvh_alpha: float = 1e-5,
-          invalid: str = "raise") -> Bvh:
+          invalid: str = "raise", rays_per_frame: float | None = None) -> Bvh:
     """Build a BVH over a triangle mesh.
 
     vertices: (V, 3) floating array; faces: (F, 3) integer array of vertex indices.
@@ -99,11 +105,22 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     invalid: what a triangle with an index out of range or a non-finite corner does: "raise" (ValueError naming
     the first bad row) or "skip" (left out of the BVH and counted in stats["skipped"]; prim ids, and so hits,
     stay the input's triangle indices). CPU only for now.
+    builder="auto" with rays_per_frame=K: the builder and split budget the crossover model (paper Fig. 4) says
+    give the shortest frame (build + K rays) on this device, from trbvh.calibrate()'s cached calibration or
+    built-in defaults; stats["builder"] is the builder chosen and stats["auto"] says why (trbvh.auto).
     """
+    if isinstance(builder, str) and builder == "auto":
+        from .auto import build_auto
+
+        return build_auto(vertices, faces, rays_per_frame, device=device, treelet_size=treelet_size, rounds=rounds,
+                          gamma=gamma, gamma_growth=gamma_growth, split_budget=split_budget, threads=threads, ci=ci,
+                          ct=ct, sbvh_alpha=sbvh_alpha, invalid=invalid)
+    if rays_per_frame is not None:
+        raise ValueError("rays_per_frame: only used with builder='auto'")
     if not isinstance(builder, str):
         raise TypeError(f"builder: expected a str, got {type(builder).__name__}")
     if builder not in BUILDERS:
-        raise ValueError(f"builder: unknown builder {builder!r} (available: {', '.join(BUILDERS)})")
+        raise ValueError(f"builder: unknown builder {builder!r} (available: {', '.join(BUILDERS)}, or 'auto')")
     if device not in DEVICES:
         raise ValueError(f"device: unknown device {device!r} (available: {', '.join(map(repr, DEVICES))})")
     if invalid not in INVALID_POLICIES:

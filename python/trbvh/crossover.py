@@ -98,3 +98,48 @@ def format_k(k: float) -> str:
             v = k / scale
             return f"{v:.0f}{suffix}" if v >= 10 else f"{v:.1f}{suffix}"
     return f"{k:.0f}"
+
+
+def relative_curves(candidates: list[Candidate], ks, reference: float) -> dict[str, list[float]]:
+    """Each candidate's effective rate K / time(K) at every K of ``ks``, divided by ``reference`` (Fig. 4 divides
+    by SweepSAH's maximum achievable rate)."""
+    _check(candidates)
+    if not (reference > 0 and math.isfinite(reference)):
+        raise ValueError(f"reference: expected a positive finite rate, got {reference}")
+    return {c.name: [c.effective_rate(k) / reference for k in ks] for c in candidates}
+
+
+def best_ranges_on_grid(curves: dict[str, list[float]], ks) -> list[Range]:
+    """The ranges of K where each curve is highest, for curves known only at the points ``ks`` (increasing),
+    such as averages over scenes; a boundary is placed halfway (geometrically) between two grid points."""
+    ks = list(ks)
+    names = list(curves)
+    if not names or not ks:
+        raise ValueError("curves: at least one curve and one K are needed")
+    for name in names:
+        if len(curves[name]) != len(ks):
+            raise ValueError(f"curves: {name} has {len(curves[name])} values for {len(ks)} K")
+    winners = [max(names, key=lambda n: curves[n][i]) for i in range(len(ks))]
+    ranges, start = [], ks[0]
+    for i in range(1, len(ks)):
+        if winners[i] != winners[i - 1]:
+            boundary = math.sqrt(ks[i - 1] * ks[i])
+            ranges.append(Range(winners[i - 1], start, boundary))
+            start = boundary
+    ranges.append(Range(winners[-1], start, ks[-1]))
+    return ranges
+
+
+def describe_ranges(ranges: list[Range], label=lambda name: name) -> str:
+    """'LBVH below 7.0M, TRBVH 7.0M–25G, SweepSAH beyond 25G' from ranges in increasing K."""
+    if len(ranges) == 1:
+        return f"{label(ranges[0].name)} throughout"
+    parts = []
+    for i, r in enumerate(ranges):
+        if i == 0:
+            parts.append(f"{label(r.name)} below {format_k(r.k_to)}")
+        elif i == len(ranges) - 1:
+            parts.append(f"{label(r.name)} beyond {format_k(r.k_from)}")
+        else:
+            parts.append(f"{label(r.name)} {format_k(r.k_from)}–{format_k(r.k_to)}")
+    return ", ".join(parts)

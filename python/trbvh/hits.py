@@ -11,12 +11,14 @@ import numpy as np
 class Hits:
     """Closest hits of N rays: ``t`` float32 (inf on a miss), ``prim`` int32 (the triangle, -1 on a miss), and
     the barycentrics ``u``, ``v`` float32 of the triangle's second and third corners (the hit point is
-    (1 - u - v)·v0 + u·v1 + v·v2; 0 on a miss)."""
+    (1 - u - v)·v0 + u·v1 + v·v2; 0 on a miss). ``steps`` int32, when asked for (intersect(count_steps=True)):
+    the traversal steps of each ray, internal nodes and leaves visited (0 for an invalid ray); else None."""
 
     t: np.ndarray
     prim: np.ndarray
     u: np.ndarray
     v: np.ndarray
+    steps: np.ndarray | None = None
 
     @property
     def hit(self) -> np.ndarray:

@@ -28,6 +28,9 @@ struct HitsView {
     std::int32_t* prim = nullptr;  ///< the triangle's index in the mesh
     float* u = nullptr;            ///< barycentrics: the hit point is (1 − u − v)·v0 + u·v1 + v·v2
     float* v = nullptr;
+    /// Optional: the traversal steps of each ray (nodes visited, leaves included; 0 for a ray not traced).
+    /// nullptr, the default, counts nothing and runs the uncounted traversal.
+    std::int32_t* steps = nullptr;
 };
 
 /// Closest hit of each ray within [tmin, tmax] (watertight test of Woop et al. 2013). Rays with a NaN or

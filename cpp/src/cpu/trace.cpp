@@ -47,12 +47,18 @@ void require_rays(const RaysView& rays) {
 }
 
 /// Traces every ray of `rays` and calls finish(i, walk) for each ray that could be traced and miss(i) for
-/// each that could not (an invalid ray, or an empty BVH).
-template <bool AnyHit, class Finish, class Miss>
-void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& finish, const Miss& miss) {
+/// each that could not (an invalid ray, or an empty BVH). With `CountSteps`, steps[i] receives the number of
+/// step() calls ray i took (0 for a ray not traced); without it `steps` is unused and the loop is unchanged.
+template <bool AnyHit, bool CountSteps, class Finish, class Miss>
+void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& finish, const Miss& miss,
+               std::int32_t* steps) {
     const std::int64_t n = static_cast<std::int64_t>(rays.count);
+    const auto untraced = [&](std::size_t i) {
+        if constexpr (CountSteps) steps[i] = 0;
+        miss(i);
+    };
     if (bvh.trace.nodes.empty()) {
-        for (std::int64_t i = 0; i < n; ++i) miss(static_cast<std::size_t>(i));
+        for (std::int64_t i = 0; i < n; ++i) untraced(static_cast<std::size_t>(i));
         return;
     }
     const TraceNode* nodes = bvh.trace.nodes.data();
@@ -64,6 +70,7 @@ void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& 
         std::vector<TraceStackEntry> stacks(kRaysInFlight * stack_size);
         RayTraversal<AnyHit> walks[kRaysInFlight];
         std::size_t ray_of[kRaysInFlight];
+        std::int32_t steps_of[kRaysInFlight];
         bool busy[kRaysInFlight];
 #pragma omp for schedule(dynamic, 1)
         for (std::int64_t chunk = 0; chunk < num_chunks; ++chunk) {
@@ -77,9 +84,10 @@ void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& 
                     if (prepare_ray(ray_at(rays, i), ray)) {
                         walks[k].start(ray, &stacks[k * stack_size]);
                         ray_of[k] = i;
+                        if constexpr (CountSteps) steps_of[k] = 0;
                         return true;
                     }
-                    miss(i);
+                    untraced(i);
                 }
                 return false;
             };
@@ -89,7 +97,9 @@ void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& 
                 for (int k = 0; k < kRaysInFlight; ++k) {
                     if (!busy[k]) continue;
                     walks[k].step(nodes, triangles);
+                    if constexpr (CountSteps) ++steps_of[k];
                     if (!walks[k].done) continue;
+                    if constexpr (CountSteps) steps[ray_of[k]] = steps_of[k];
                     finish(ray_of[k], walks[k]);
                     if (!(busy[k] = feed(k))) --in_flight;
                 }
@@ -120,16 +130,20 @@ void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int t
         hits.u[i] = walk.hit.u;
         hits.v[i] = walk.hit.v;
     };
-    trace_all<false>(bvh, rays, threads, finish, miss);
+    if (hits.steps != nullptr) {
+        trace_all<false, true>(bvh, rays, threads, finish, miss, hits.steps);
+    } else {
+        trace_all<false, false>(bvh, rays, threads, finish, miss, nullptr);
+    }
 }
 
 void occluded(const Bvh& bvh, const RaysView& rays, std::uint8_t* out, int threads) {
     require_rays(rays);
     require_array(out, rays.count, "out");
     require_threads(threads);
-    trace_all<true>(
+    trace_all<true, false>(
         bvh, rays, threads, [&](std::size_t i, const RayTraversal<true>& walk) { out[i] = walk.found; },
-        [&](std::size_t i) { out[i] = 0; });
+        [&](std::size_t i) { out[i] = 0; }, nullptr);
 }
 
 }  // namespace trbvh

@@ -1,0 +1,330 @@
+"""`trbvh bench`: the measurements behind the paper's Tables 3 and 4 and Fig. 4 on the caller's scenes.
+
+For each scene and builder configuration: build time (median wall time of trbvh.build(), everything from
+receiving the triangles to being ready to cast rays, after a warm-up), SAH cost (Eq. 1), and the throughput of
+diffuse inter-reflection rays averaged over several viewpoints (§6: cameras around a scanned object, inside the
+box of an interior; primary rays -> hit points -> cosine-weighted bounce rays, trbvh.rays.camera_diffuse_rays),
+the same rays for every builder. Embree (embreex) is measured on the same rays as a reference: its build is the
+scene's commit (TriangleMesh creation and the first run()), its trace embreex's run(), which is single-threaded,
+so our trace is measured with all threads and with one, and the per-thread comparison uses the latter.
+
+On device="cuda", lbvh and trbvh build on the GPU (timed there, host arrays uploaded inside the timing) while
+SweepSAH and SBVH build on the CPU, as in the paper. GPU ray queries do not exist yet: rays are traced on the
+CPU, on the CPU build of the same configuration, whose arrays are identical to the GPU's (checked by SAH here).
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import statistics
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _cuda
+from .bvh import build
+from .crossover import Candidate, best_ranges
+from .demo import demo_scene
+from .mesh import load_mesh
+from .rays import SCENE_KINDS, camera_diffuse_rays, scene_kind, viewpoints
+
+K_MIN, K_MAX = 1e4, 1e12
+GPU_BUILDERS = ("lbvh", "trbvh")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A builder configuration: its key on the command line, its label in tables, builder and split budget."""
+
+    key: str
+    label: str
+    builder: str
+    split_budget: float = 0.0
+
+    @property
+    def splits(self) -> bool:
+        return self.split_budget > 0 or self.builder == "sbvh"
+
+
+CONFIGS = {c.key: c for c in (
+    Config("lbvh", "LBVH", "lbvh"),
+    Config("trbvh", "TRBVH", "trbvh"),
+    Config("trbvh_split", "TRBVH (30% splits)", "trbvh", 0.3),
+    Config("sweep_sah", "SweepSAH", "sweep_sah"),
+    Config("sbvh", "SBVH", "sbvh"),
+)}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What `trbvh bench` measures and how often. rays: diffuse rays per scene, split over its viewpoints."""
+
+    device: str = "cpu"
+    configs: tuple[str, ...] = tuple(CONFIGS)
+    rays: int = 500_000
+    repeats: int = 3
+    build_budget_s: float = 20.0
+    views: int | None = None
+    demo_triangles: int = 1_000_000
+    threads: int | None = None
+    embree: bool = True
+
+    @staticmethod
+    def quick(**overrides) -> "Settings":
+        """Small and fast: for CI and a first look (20,000 rays, one timed run, a demo scene of 50,000 triangles,
+        two viewpoints)."""
+        base = dict(rays=20_000, repeats=1, build_budget_s=2.0, views=2, demo_triangles=50_000)
+        base.update(overrides)
+        return Settings(**base)
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores"
+
+
+def gpu_name() -> str:
+    """The first GPU's name as nvidia-smi reports it, or "unknown"."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"], capture_output=True,
+                             text=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+    names = out.stdout.strip().splitlines()
+    return names[0].strip() if out.returncode == 0 and names else "unknown"
+
+
+def parse_scene(spec: str) -> tuple[str, str | None]:
+    """'path' or 'path:interior' / 'path:object' (the viewpoint kind; auto-detected when absent)."""
+    head, sep, tail = spec.rpartition(":")
+    if sep and tail in SCENE_KINDS:
+        return head, tail
+    return spec, None
+
+
+def scene_name(path: str) -> str:
+    name = os.path.basename(path)
+    for suffix in (".gz",):
+        name = name[: -len(suffix)] if name.endswith(suffix) else name
+    return os.path.splitext(name)[0]
+
+
+def load_scene(path: str, settings: Settings):
+    """(name, mesh) of a file, or of the built-in demo scene for "demo"."""
+    if path == "demo":
+        return "demo", demo_scene(settings.demo_triangles)
+    return scene_name(path), load_mesh(path)
+
+
+def timed_builds(fn, repeats: int, budget_s: float):
+    """Wall times in ms of up to `repeats` calls of fn after a warm-up call, stopping early once `budget_s` is
+    spent (at least one timed call; a warm-up longer than budget_s / 4 counts as a sample itself, its start-up
+    costs being small beside it). Returns (times, last result)."""
+    t0 = time.perf_counter()
+    result = fn()
+    warmup_s = time.perf_counter() - t0
+    times = [warmup_s * 1e3] if warmup_s > budget_s / 4 else []
+    spent = 0.0
+    while not times or (len(times) < repeats and spent + warmup_s < budget_s):
+        t0 = time.perf_counter()
+        result = fn()
+        elapsed = time.perf_counter() - t0
+        times.append(elapsed * 1e3)
+        spent += elapsed
+    return times, result
+
+
+def trace_rate(trace, rays: list, repeats: int) -> list[float]:
+    """Rays per second of trace(origins, directions) on each viewpoint's rays: the median of `repeats` runs
+    after a warm-up run on the first 1000 rays."""
+    rates = []
+    for origins, directions in rays:
+        trace(origins[:1000], directions[:1000])
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            trace(origins, directions)
+            times.append(time.perf_counter() - t0)
+        rates.append(len(origins) / statistics.median(times))
+    return rates
+
+
+def scene_rays(mesh, kind: str | None, settings: Settings, seed: int = 1):
+    """The viewpoints (their kind, their cameras) and each one's diffuse rays, traced with an LBVH."""
+    tracer = build(mesh.vertices, mesh.faces, builder="lbvh", threads=settings.threads)
+    if kind is None:
+        kind = scene_kind(mesh, bvh=tracer)
+    cameras = viewpoints(mesh, settings.views, kind=kind, bvh=tracer)
+    per_view = max(1, settings.rays // len(cameras))
+    rays = [camera_diffuse_rays(tracer, mesh, cam, per_view, seed=seed + k) for k, cam in enumerate(cameras)]
+    return kind, cameras, rays
+
+
+def _build_config(mesh, config: Config, device: str, threads):
+    return lambda: build(mesh.vertices, mesh.faces, builder=config.builder, device=device,
+                         split_budget=config.split_budget, threads=threads)
+
+
+def measure_config(mesh, config: Config, rays: list, settings: Settings, *, single_thread: bool = True) -> dict:
+    """Build times, SAH, references and ray rates (all threads, and one thread when single_thread) of one
+    configuration on one scene."""
+    device = settings.device if config.builder in GPU_BUILDERS else "cpu"
+    times, bvh = timed_builds(_build_config(mesh, config, device, settings.threads), settings.repeats,
+                              settings.build_budget_s)
+    sah = bvh.sah_cost()
+    stats = bvh.stats
+    row = {"config": config.key, "label": config.label, "builder": config.builder,
+           "split_budget": config.split_budget, "build_device": device, "build_ms": statistics.median(times),
+           "build_ms_runs": times, "sah": sah, "references": stats["references"],
+           "split_references": stats["split_references"], "triangles": stats["triangles"]}
+    if device != "cpu":
+        bvh = _build_config(mesh, config, "cpu", settings.threads)()
+        row["trace_on"] = "cpu build of the same configuration"
+        row["cpu_sah_equal"] = bvh.sah_cost() == sah
+    rate = trace_rate(lambda o, d: bvh.intersect(o, d, threads=settings.threads), rays, settings.repeats)
+    row.update(mrays_per_view=[r / 1e6 for r in rate], mrays=float(np.mean(rate)) / 1e6)
+    if single_thread:
+        rate_1 = trace_rate(lambda o, d: bvh.intersect(o, d, threads=1), rays, settings.repeats)
+        row.update(mrays_1_thread_per_view=[r / 1e6 for r in rate_1], mrays_1_thread=float(np.mean(rate_1)) / 1e6)
+    return row
+
+
+def embree_available() -> bool:
+    try:
+        import embreex  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def embreex_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("embreex")
+    except Exception:  # installed without distribution metadata
+        return "unknown"
+
+
+def measure_embree(mesh, rays: list, settings: Settings) -> dict:
+    """Embree through embreex: build = TriangleMesh creation + the first run() (Embree commits the scene
+    lazily on the first query; that run traces one ray), trace = run(..., output=1) on the same rays, which
+    returns distances, triangles and barycentrics as our intersect() does."""
+    from embreex import mesh_construction, rtcore_scene
+
+    one_o, one_d = rays[0][0][:1], rays[0][1][:1]
+
+    def commit():
+        scene = rtcore_scene.EmbreeScene()
+        mesh_construction.TriangleMesh(scene, mesh.vertices, mesh.faces)
+        scene.run(one_o, one_d)
+        return scene
+
+    times, scene = timed_builds(commit, settings.repeats, settings.build_budget_s)
+    rate = trace_rate(lambda o, d: scene.run(o, d, output=1), rays, settings.repeats)
+    return {"config": "embree", "label": "Embree (reference)", "builder": f"embreex {embreex_version()}",
+            "build_device": "cpu", "build_ms": statistics.median(times), "build_ms_runs": times,
+            "mrays_1_thread_per_view": [r / 1e6 for r in rate], "mrays_1_thread": float(np.mean(rate)) / 1e6,
+            "note": "embreex run() traces on one thread; its commit uses Embree's own threads"}
+
+
+def scene_crossover(rows: list[dict]) -> dict:
+    """Fig. 4's crossover for one scene over our configurations (all threads): the best ranges of K."""
+    candidates = [Candidate(r["config"], r["build_ms"] / 1e3, r["mrays"] * 1e6) for r in rows if "mrays" in r]
+    ranges = best_ranges(candidates, K_MIN, K_MAX)
+    return {"ranges": [{"config": r.name, "k_from": r.k_from, "k_to": r.k_to} for r in ranges]}
+
+
+def check_settings(settings: Settings) -> None:
+    if settings.device not in ("cpu", "cuda"):
+        raise ValueError(f"device: expected 'cpu' or 'cuda', got {settings.device!r}")
+    if settings.device == "cuda":
+        _cuda.require()
+    unknown = [c for c in settings.configs if c not in CONFIGS]
+    if unknown or not settings.configs:
+        raise ValueError(f"builders: unknown {', '.join(map(repr, unknown)) or 'none given'} "
+                         f"(available: {', '.join(CONFIGS)})")
+    if settings.rays < 1000:
+        raise ValueError(f"rays: need at least 1000, got {settings.rays}")
+    if settings.repeats < 1:
+        raise ValueError(f"repeats: must be >= 1, got {settings.repeats}")
+
+
+def run(scenes: list[str], settings: Settings, progress=None) -> dict:
+    """Measures every scene ("demo" or a mesh file, optionally ':interior' / ':object') and returns every
+    number as a JSON-ready dict. progress: a rich.progress.Progress to report to, or None."""
+    check_settings(settings)
+    if not scenes:
+        raise ValueError("scenes: give at least one mesh file or 'demo'")
+    specs = [parse_scene(s) for s in scenes]
+    for path, _ in specs:
+        if path != "demo" and not os.path.isfile(path):
+            raise FileNotFoundError(f"bench: no such file: {path}")
+    embree = settings.embree and settings.device == "cpu" and embree_available()
+    steps_per_scene = 2 + len(settings.configs) + int(embree)
+    task = progress.add_task("bench", total=len(specs) * steps_per_scene) if progress else None
+
+    def step(text: str, advance: int = 1):
+        if progress:
+            progress.update(task, advance=advance, description=text)
+
+    results = {"machine": machine(), "date": datetime.date.today().isoformat(), "device": settings.device,
+               "threads": settings.threads or os.cpu_count(), "settings": settings.__dict__ | {"configs": list(settings.configs)},
+               "embree": embree, "scenes": []}
+    if settings.device == "cuda":
+        from .info import build_info
+
+        results["gpu"] = build_info() | {"name": gpu_name()}
+    for path, kind in specs:
+        step(f"loading {path}", 0)
+        name, mesh = load_scene(path, settings)
+        step(f"{name}: viewpoints and diffuse rays")
+        kind, cameras, rays = scene_rays(mesh, kind, settings)
+        scene = {"name": name, "path": path, "triangles": mesh.num_triangles, "kind": kind,
+                 "viewpoints": [{"eye": c.eye, "target": c.target} for c in cameras],
+                 "rays_per_view": [len(r[0]) for r in rays], "rows": []}
+        for key in settings.configs:
+            step(f"{name}: {CONFIGS[key].label}", 0)
+            scene["rows"].append(measure_config(mesh, CONFIGS[key], rays, settings))
+            step(f"{name}: {CONFIGS[key].label} done")
+        if embree:
+            step(f"{name}: Embree", 0)
+            scene["embree"] = measure_embree(mesh, rays, settings)
+            step(f"{name}: Embree done")
+        scene["crossover"] = scene_crossover(scene["rows"])
+        results["scenes"].append(scene)
+        step(f"{name} done")
+    return results
+
+
+def write_outputs(results: dict, out_dir, name: str | None = None) -> dict:
+    """Writes NAME.json (every number), NAME.md (Tables 3/4 and the crossover ranges) and crossover_DEVICE.png
+    (Fig. 4) into out_dir; NAME defaults to "crossover" on the CPU and "crossover_cuda" on the GPU. Returns the
+    paths by kind."""
+    import json
+
+    from .benchmark_report import markdown
+    from .crossover_plot import plot_crossover
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    name = name or ("crossover" if results["device"] == "cpu" else f"crossover_{results['device']}")
+    paths = {"json": out / f"{name}.json", "md": out / f"{name}.md", "png": out / f"crossover_{results['device']}.png"}
+    paths["json"].write_text(json.dumps(results, indent=1, default=float) + "\n")
+    paths["md"].write_text(markdown(results, png_name=paths["png"].name))
+    plot_crossover(results, paths["png"])
+    return paths
