@@ -3,7 +3,8 @@ for LBVH, TRBVH (n = 7, 3 rounds, γ = 7 doubled) and TRBVH with 30% pre-splits,
 12 times (translated copies, ≈10.5M triangles). Inputs are already on the GPU (CuPy arrays), as in a renderer.
 
 Stage times are medians over --repeats builds (at least 10) after --warmup builds; "events" is the GPU time from
-the first stage's start to the collapse's end, "wall" the host time of the whole trbvh.build() call.
+the first stage's start to the end of the trace copy (the arrays ray queries read, the last stage), "wall" the
+host time of the whole trbvh.build() call.
 Peak memory is the backend pool's high-water mark during a build, output included; "working" leaves out the
 radix sort's temporaries (its second key/value buffers and CUB's scratch) and the output BVH, as §6 of the paper
 counts memory (the intermediate tree and what the build needs beside it).
@@ -22,7 +23,8 @@ import numpy as np
 import trbvh
 from common import load, table, write_report
 
-STAGES = ["validate", "references", "presplit", "morton", "sort", "hierarchy", "fit", "optimize", "collapse"]
+STAGES = ["validate", "references", "presplit", "morton", "sort", "hierarchy", "fit", "optimize", "collapse",
+          "trace_copy"]
 CONFIGS = [("lbvh", dict(builder="lbvh")),
            ("trbvh", dict(builder="trbvh", treelet_size=7, rounds=3, gamma=7, gamma_growth=2)),
            ("trbvh β=0.3", dict(builder="trbvh", split_budget=0.3))]

@@ -15,6 +15,7 @@
 #include "radix_sort.cuh"
 #include "stage_events.hpp"
 #include "stream.hpp"
+#include "trace_copy.cuh"
 #include "treelet_optimization.cuh"
 #include "triangle_references.cuh"
 #include "trbvh/core/morton.hpp"
@@ -47,7 +48,7 @@ public:
     void collapse_begins() { take_peak(0); }
     void finish(DeviceBvh& out) {
         const std::size_t output = out.num_nodes * (sizeof(Aabb) + 4 * sizeof(std::int32_t)) +
-                                   out.num_references * sizeof(std::int32_t);
+                                   out.num_references * sizeof(std::int32_t) + out.trace.bytes();
         take_peak(output);
         out.peak_device_bytes = std::max(peak_, start_) - start_;
         out.peak_working_bytes = std::max(working_, start_) - start_;
@@ -144,6 +145,8 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
         leaf_collapse(tree, config.sah, may_repeat, large_bound.data(), out, raise_if_bad_input);
         timer.lap("collapse");
     }
+    make_trace_copy(out, mesh);
+    timer.lap("trace_copy");
     timer.collect(out.stage_ms);
     memory.finish(out);
     return out;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "device_memory.hpp"
+#include "device_trace_copy.hpp"
 #include "trbvh/bvh.hpp"
 
 namespace trbvh::cuda {
@@ -26,6 +27,7 @@ struct DeviceBvh {
     std::map<std::string, double> stage_ms;  ///< GPU time of each stage (CUDA events)
     std::size_t peak_device_bytes = 0;        ///< the backend pool's peak during the build, output included
     std::size_t peak_working_bytes = 0;       ///< the same without the radix sort's temporaries and the output
+    DeviceTrace trace;  ///< what ray queries read, made on the GPU as the build's last stage (trace_copy.cuh)
 
     /// Copies every array to the host.
     Bvh to_host() const;

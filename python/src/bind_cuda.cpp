@@ -105,7 +105,10 @@ py::tuple dlpack_view(const py::capsule& capsule) {
 
 }  // namespace
 
+void bind_gpu_trace(py::module_& m);  // bind_gpu_trace.cpp
+
 void bind_cuda(py::module_& m) {
+    bind_gpu_trace(m);
     py::class_<cuda::DeviceBvh>(m, "DeviceBvh")
         .def("sah_cost", [](const cuda::DeviceBvh& b) { return b.to_host().sah_cost(); })
         .def_property_readonly("num_nodes", [](const cuda::DeviceBvh& b) { return b.num_nodes; })
@@ -118,6 +121,9 @@ void bind_cuda(py::module_& m) {
         .def_property_readonly("stage_ms", [](const cuda::DeviceBvh& b) { return b.stage_ms; })
         .def_property_readonly("peak_device_bytes", [](const cuda::DeviceBvh& b) { return b.peak_device_bytes; })
         .def_property_readonly("peak_working_bytes", [](const cuda::DeviceBvh& b) { return b.peak_working_bytes; })
+        .def_property_readonly(
+            "trace", [](const cuda::DeviceBvh& b) -> const cuda::DeviceTrace& { return b.trace; },
+            py::return_value_policy::reference_internal, "The trace copy the ray queries read (made by the build).")
         .def("to_numpy", &device_bvh_arrays);
 
     m.def(

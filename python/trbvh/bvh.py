@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core, _cuda, _validate
+from . import _core, _cuda, _cuda_trace, _validate
 from .hits import Hits, ray_arrays
 
 BUILDERS = ("trbvh", "lbvh", "sweep_sah", "sbvh")
@@ -62,23 +62,37 @@ class Bvh:
         return self._native.to_numpy()
 
     def intersect(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None,
-                  count_steps: bool = False) -> Hits:
+                  count_steps: bool = False, device: str | None = None) -> Hits:
         """Closest hit of each ray origin + t·direction with tmin <= t <= tmax (t in units of |direction|).
 
         origins, directions: (N, 3) arrays; or one (N, 6) array of origin|direction rows as ``origins`` with
         directions None. tmin, tmax: scalars or (N,) arrays. Rays with a NaN or infinite component or a zero
         direction miss. The triangle test is watertight (Woop, Benthin & Wald 2013). threads: None for all.
         count_steps: also return each ray's traversal steps (nodes visited, leaves included) as Hits.steps.
+        device: where to trace. None (the default) traces on the GPU when this Bvh was built with device="cuda" or
+        the rays are GPU arrays (CuPy, PyTorch, anything with __cuda_array_interface__ or a CUDA __dlpack__), and on
+        the CPU otherwise; "cuda" or "cpu" forces one (a Bvh built on the CPU, by any builder, is then uploaded once
+        and kept on the GPU too). On the GPU, GPU rays (float32, contiguous rows) are read in place and the Hits
+        are arrays of the same library on the GPU (PyTorch for PyTorch rays, else CuPy); numpy rays are uploaded
+        and their Hits copied back as numpy. The GPU gives the CPU's hits exactly; threads is then unused.
         """
-        o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
         if not isinstance(count_steps, (bool, np.bool_)):
             raise TypeError(f"count_steps: expected a bool, got {type(count_steps).__name__}")
-        return Hits(*_core.intersect(self._native, o, d, lo, hi, _validate.threads(threads), bool(count_steps)))
-
-    def occluded(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None) -> np.ndarray:
-        """bool (N,): whether each ray hits anything with tmin <= t <= tmax. Arguments as for intersect()."""
+        nthreads = _validate.threads(threads)
+        if _cuda_trace.resolve_device(device, self._native, origins, directions, tmin, tmax) == "cuda":
+            return _cuda_trace.intersect(self, origins, directions, tmin, tmax, bool(count_steps))[0]
         o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
-        return _core.occluded(self._native, o, d, lo, hi, _validate.threads(threads))
+        return Hits(*_core.intersect(self._native, o, d, lo, hi, nthreads, bool(count_steps)))
+
+    def occluded(self, origins, directions=None, tmin=0.0, tmax=np.inf, *, threads: int | None = None,
+                 device: str | None = None):
+        """bool (N,): whether each ray hits anything with tmin <= t <= tmax. Arguments, and where it runs, as for
+        intersect(); on the GPU with GPU rays the result is a GPU array of the rays' library."""
+        nthreads = _validate.threads(threads)
+        if _cuda_trace.resolve_device(device, self._native, origins, directions, tmin, tmax) == "cuda":
+            return _cuda_trace.occluded(self, origins, directions, tmin, tmax)[0]
+        o, d, lo, hi = ray_arrays(origins, directions, tmin, tmax)
+        return _core.occluded(self._native, o, d, lo, hi, nthreads)
 
     def __repr__(self) -> str:
         s = self.stats

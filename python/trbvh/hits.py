@@ -12,7 +12,8 @@ class Hits:
     """Closest hits of N rays: ``t`` float32 (inf on a miss), ``prim`` int32 (the triangle, -1 on a miss), and
     the barycentrics ``u``, ``v`` float32 of the triangle's second and third corners (the hit point is
     (1 - u - v)·v0 + u·v1 + v·v2; 0 on a miss). ``steps`` int32, when asked for (intersect(count_steps=True)):
-    the traversal steps of each ray, internal nodes and leaves visited (0 for an invalid ray); else None."""
+    the traversal steps of each ray, internal nodes and leaves visited (0 for an invalid ray); else None.
+    A query of GPU rays on the GPU gives GPU arrays of the rays' library (CuPy or PyTorch) instead of numpy."""
 
     t: np.ndarray
     prim: np.ndarray

@@ -1,0 +1,149 @@
+"""GPU ray tracing throughput per builder, in the shape of the paper's Tables 3 and 4 (Perf, SAH, Build per scene,
+and the average relative to SweepSAH / SBVH), on every shared scene.
+
+Rays: --rays diffuse bounce rays per scene (trbvh.rays.diffuse_rays), closest hit, unbounded, already in device
+memory. "Perf" traces them in a screen-like order (sorted by the Morton code of their origins: a renderer's bounce
+rays come per pixel, so neighbours start close together while their directions are random), "random order" as
+generated (origins uniform by area, so consecutive rays share nothing). Each figure is the median GPU time (CUDA
+events around the kernel) of --repeats launches after --warmup. Every BVH is traced by the same kernel: LBVH and
+TRBVH (with and without §5 pre-splitting) are built on the GPU and traced in place, SweepSAH and SBVH are built on
+the CPU and uploaded. Build: GPU builds' end-to-end GPU time (CUDA events, median of 5 after a warm-up, inputs on
+the GPU), CPU builds' wall time on all cores. Steps: mean nodes and leaves visited per ray.
+
+Usage: python bench/bench_gpu_trace.py [--rays 4194304] [--repeats 10] [--warmup 3] [--scenes bunny sponza ...]
+Runs in about a minute on an H100 with 16 CPU cores (most of it SBVH builds and ray generation on the CPU).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+import trbvh
+from trbvh import _cuda_trace
+from common import available_scenes, load, table, write_report
+
+TABLE3 = [("SweepSAH", dict(builder="sweep_sah"), "cpu"), ("TRBVH", dict(builder="trbvh"), "cuda"),
+          ("LBVH", dict(builder="lbvh"), "cuda")]
+TABLE4 = [("SBVH", dict(builder="sbvh"), "cpu"), ("TRBVH (no splits)", dict(builder="trbvh"), "cuda"),
+          ("TRBVH (10% splits)", dict(builder="trbvh", split_budget=0.1), "cuda"),
+          ("TRBVH (30% splits)", dict(builder="trbvh", split_budget=0.3), "cuda")]
+
+
+def morton_order(points: np.ndarray) -> np.ndarray:
+    """The order of points along a 30-bit Morton curve over their bounding box."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    q = ((points - lo) / np.maximum(hi - lo, 1e-30) * 1023).astype(np.uint64)
+    code = np.zeros(len(points), np.uint64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((q[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
+def trace_ms(bvh, o, d, repeats: int, warmup: int) -> float:
+    for _ in range(warmup):
+        _cuda_trace.intersect(bvh, o, d, 0.0, np.inf, False)
+    return statistics.median(_cuda_trace.intersect(bvh, o, d, 0.0, np.inf, False)[1] for _ in range(repeats))
+
+
+def build(mesh, dv, df, config: dict, device: str):
+    """The BVH and its build time in ms (GPU: CUDA events, median of 5 after a warm-up; CPU: one wall time)."""
+    if device == "cuda":
+        trbvh.build(dv, df, device="cuda", **config)
+        runs = [trbvh.build(dv, df, device="cuda", **config) for _ in range(5)]
+        return runs[-1], statistics.median(sum(b.stats["times_ms"].values()) for b in runs)
+    t0 = time.perf_counter()
+    bvh = trbvh.build(mesh.vertices, mesh.faces, **config)
+    return bvh, (time.perf_counter() - t0) * 1e3
+
+
+def fmt_build(ms: float, device: str) -> str:
+    text = f"{ms / 1e3:.1f} s" if ms >= 1e4 else f"{ms:.0f} ms" if ms >= 10 else f"{ms:.2f} ms"
+    return text + (" (CPU)" if device == "cpu" else "")
+
+
+def card_name() -> str:
+    import cupy
+
+    name = cupy.cuda.runtime.getDeviceProperties(cupy.cuda.Device().id)["name"]
+    return name.decode() if isinstance(name, bytes) else str(name)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rays", type=int, default=1 << 22)
+    parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--warmup", type=int, default=3)
+    parser.add_argument("--scenes", nargs="*", default=None)
+    args = parser.parse_args()
+    if not trbvh.cuda_available():
+        raise SystemExit("bench_gpu_trace: no CUDA device (trbvh.cuda_available() is False)")
+    import cupy
+
+    scenes = args.scenes or available_scenes()
+    results: dict = {}  # (label, scene) -> dict
+    detail_rows = []
+    for scene in scenes:
+        mesh = load(scene)
+        o, d = trbvh.rays.diffuse_rays(mesh, args.rays, seed=1)
+        order = morton_order(o)
+        rays = {"sorted": (cupy.asarray(o[order]), cupy.asarray(d[order])), "random": (cupy.asarray(o), cupy.asarray(d))}
+        dv, df = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
+        built: dict = {}
+        for label, config, device in TABLE3 + TABLE4:
+            key = (tuple(sorted(config.items())), device)
+            if key not in built:
+                bvh, build_ms = build(mesh, dv, df, config, device)
+                perf = {k: args.rays / trace_ms(bvh, *r, args.repeats, args.warmup) / 1e3 for k, r in rays.items()}
+                steps = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, True)[0].steps
+                hits = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, False)[0]
+                built[key] = dict(perf=perf["sorted"], random=perf["random"], sah=bvh.sah_cost(), build=build_ms,
+                                  device=device, steps=float(steps.mean()), hit=float((hits.prim >= 0).mean()),
+                                  refs=bvh.stats["references"], tris=bvh.stats["triangles"])
+                del bvh
+            r = results[label, scene] = built[key]
+            detail_rows.append([scene, label, f"{r['perf']:.0f}", f"{r['random']:.0f}", f"{r['steps']:.1f}",
+                                f"{100 * r['hit']:.1f}%", f"{r['refs'] / r['tris'] - 1:.1%}", f"{r['sah']:.2f}",
+                                fmt_build(r["build"], r["device"])])
+            print(detail_rows[-1], flush=True)
+        del rays, dv, df
+        cupy.get_default_memory_pool().free_all_blocks()
+        trbvh._core.cuda_release_memory()
+
+    def paper_table(rows, base: str) -> str:
+        header = ["Builder"] + [f"{s} {c}" for s in scenes for c in ("Perf Mrays/s", "SAH", "Build")] + \
+                 [f"avg Perf % of {base}", f"avg SAH % of {base}", f"avg Build % of {base}"]
+        out = []
+        for label, _, _ in rows:
+            cells = [label]
+            for s in scenes:
+                r = results[label, s]
+                cells += [f"{r['perf']:.0f}", f"{r['sah']:.2f}", fmt_build(r["build"], r["device"])]
+            for k in ("perf", "sah", "build"):
+                cells.append(f"{100 * statistics.mean(results[label, s][k] / results[base, s][k] for s in scenes):.1f}")
+            out.append(cells)
+        return table(header, out)
+
+    ratio = statistics.mean(results["TRBVH", s]["perf"] / results["SweepSAH", s]["perf"] for s in scenes)
+    target = [s for s in ("sibenik", "sponza") if s in scenes]
+    body = (f"GPU: **{card_name()}**. {args.rays:,} diffuse rays per scene (seed 1), closest hit; median of "
+            f"{args.repeats} kernel launches (CUDA events) after {args.warmup}. Perf: rays in Morton order of their "
+            f"origins (screen-like); random order in the detail table. Build: GPU end to end (CUDA events) unless "
+            f"marked CPU (wall time, all cores).\n\n"
+            f"Without splitting (Table 3):\n\n{paper_table(TABLE3, 'SweepSAH')}\n\n"
+            f"With splitting (Table 4):\n\n{paper_table(TABLE4, 'SBVH')}\n\n"
+            f"Detail:\n\n"
+            + table(["scene", "builder", "Mrays/s (Morton order)", "Mrays/s (random order)", "steps/ray", "rays hit",
+                     "splits", "SAH", "build"], detail_rows)
+            + f"\n\nTargets (H100): TRBVH ≥ 1500 Mrays/s on sibenik and sponza: "
+            + ", ".join(f"{s} {results['TRBVH', s]['perf']:.0f}" for s in target)
+            + f"; TRBVH ≥ 97% of SweepSAH's throughput averaged over the scenes: {100 * ratio:.1f}%.")
+    write_report("gpu_trace", "GPU ray tracing: diffuse rays per builder (paper Tables 3 and 4)", body)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# One run on a machine with an NVIDIA GPU (an H100), from the repository root: install the carried wheels, build
+# with CUDA, a smoke test, the GPU tests, the GPU benchmarks, then the rest of the test suite, each step under its
+# own time limit inside an overall budget, so that a hang cannot eat the run. Logs and reports go to $OUT
+# (default bench/out/device); last, if time is left, `trbvh bench --device cuda` on two scenes.
+#   bash bench/device_run.sh [seconds]   (the budget, default 560)
+set -u
+OUT=${OUT:-bench/out/device}
+BUDGET=${1:-560}
+mkdir -p "$OUT" bench/out
+LOG="$OUT/run.log"
+export PYTHONUNBUFFERED=1 TRBVH_SCENES=.scenes CMAKE_BUILD_PARALLEL_LEVEL=16
+
+# Runs "$@" under min(cap, what is left of the budget) seconds, logging to $LOG.
+step() {
+    local cap=$1 name=$2
+    shift 2
+    local left=$((BUDGET - SECONDS))
+    local limit=$((cap < left ? cap : left))
+    if ((limit < 10)); then
+        echo "=== $name: skipped, budget spent" | tee -a "$LOG"
+        return 1
+    fi
+    echo "=== $name (limit ${limit}s, at ${SECONDS}s)" | tee -a "$LOG"
+    timeout -k 5 "$limit" "$@" 2>&1 | tee -a "$LOG"
+    local rc=${PIPESTATUS[0]}
+    echo "=== $name: rc=$rc after ${SECONDS}s" | tee -a "$LOG"
+    return "$rc"
+}
+
+nvidia-smi -L 2>&1 | tee -a "$LOG"
+nvcc --version 2>&1 | tail -1 | tee -a "$LOG"
+
+# Test-only wheels (.whl/test) for what the image lacks.
+extra=()
+for pair in pytest:pytest pluggy:pluggy iniconfig:iniconfig hypothesis:hypothesis sortedcontainers:sortedcontainers \
+            matplotlib:matplotlib contourpy:contourpy cycler:cycler fontTools:fonttools kiwisolver:kiwisolver \
+            pyparsing:pyparsing dateutil:python_dateutil; do
+    python3 -c "import ${pair%%:*}" 2>/dev/null || extra+=(.whl/test/"${pair#*:}"-*.whl)
+done
+if ((${#extra[@]})); then
+    echo "installing ${extra[*]}" | tee -a "$LOG"
+    python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade --target /tmp/site \
+        "${extra[@]}" 2>&1 | tee -a "$LOG"
+fi
+
+step 240 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
+step 60 smoke python3 -c "
+import numpy as np, cupy, trbvh
+print(trbvh.build_info())
+m = trbvh.load_mesh('.scenes/sibenik.obj')
+b = trbvh.build(cupy.asarray(m.vertices), cupy.asarray(m.faces), device='cuda')
+print(b.stats['times_ms'])
+o, d = trbvh.rays.diffuse_rays(m, 100000, seed=1)
+h = b.intersect(cupy.asarray(o), cupy.asarray(d))
+c = trbvh.build(m.vertices, m.faces).intersect(o, d)
+print('hit', float((h.prim >= 0).mean()), 'same prim', bool((h.prim.get() == c.prim).all()))
+" || exit 1
+step 200 tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs tests/test_gpu_trace.py tests/test_gpu_trace_api.py \
+    tests/test_cuda_build.py tests/test_cuda_inputs.py tests/test_cuda_availability.py
+step 150 bench_gpu_trace python3 bench/bench_gpu_trace.py
+cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
+step 120 bench_cuda python3 bench/bench_cuda.py
+cp bench/out/cuda.md "$OUT/" 2>/dev/null
+step 400 tests_rest python3 -m pytest -q -p no:cacheprovider -rfE tests --ignore=tests/test_gpu_trace.py \
+    --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py --ignore=tests/test_cuda_inputs.py \
+    --ignore=tests/test_cuda_availability.py
+step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
+    .scenes/sibenik.obj .scenes/dragon.ply.gz
+echo "=== finished at ${SECONDS}s" | tee -a "$LOG"

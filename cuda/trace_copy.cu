@@ -1,0 +1,152 @@
+// The trace copy on the GPU (trace_copy.cuh) and the upload of a CPU build's (device_trace.hpp).
+#include <cub/device/device_scan.cuh>
+
+#include <algorithm>
+#include <vector>
+
+#include "cuda_check.hpp"
+#include "device_trace.hpp"
+#include "launch.cuh"
+#include "stream.hpp"
+#include "trace_copy.cuh"
+
+namespace trbvh::cuda {
+
+namespace {
+
+/// Whether the triangle's cross product is exactly zero, evaluated in double precision as
+/// cpu::make_trace_copy does (the same operations, no contraction: the same verdict).
+__device__ bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c) {
+    const double e1x = double(b.x) - a.x, e1y = double(b.y) - a.y, e1z = double(b.z) - a.z;
+    const double e2x = double(c.x) - a.x, e2y = double(c.y) - a.y, e2z = double(c.z) - a.z;
+    return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
+}
+
+__device__ Vec3 vertex(const float* vertices, std::uint32_t num_vertices, std::uint32_t v) {
+    v = v < num_vertices ? v : 0u;  // the input check has refused such a mesh; read nothing outside it
+    return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]};
+}
+
+__global__ void gather_triangles(const float* vertices, std::uint32_t num_vertices, const std::uint32_t* faces,
+                                 const std::int32_t* prim_ids, std::int64_t num_refs, Triangle* out) {
+    const std::int64_t r = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x;
+    if (r >= num_refs) return;
+    const std::uint32_t* f = faces + 3 * static_cast<std::int64_t>(prim_ids[r]);
+    Vec3 v[3] = {vertex(vertices, num_vertices, f[0]), vertex(vertices, num_vertices, f[1]),
+                 vertex(vertices, num_vertices, f[2])};
+    if (zero_area(v[0], v[1], v[2])) v[1] = v[2] = v[0];
+    Triangle t;
+    for (int j = 0; j < 3; ++j) {
+        t.corner[j][0] = v[j].x;
+        t.corner[j][1] = v[j].y;
+        t.corner[j][2] = v[j].z;
+    }
+    out[r] = t;
+}
+
+__global__ void internal_flags(const std::int32_t* left, std::int32_t n, std::int32_t* flag) {
+    const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) flag[i] = left[i] >= 0;
+}
+
+/// Node i's parent's link to it, for the depth: parent[c] for both children of every internal node.
+__global__ void link_parents(const std::int32_t* left, const std::int32_t* right, std::int32_t n,
+                             std::int32_t* parent) {
+    const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    if (i == 0) parent[0] = -1;
+    if (left[i] >= 0) {
+        parent[left[i]] = i;
+        parent[right[i]] = i;
+    }
+}
+
+/// Internal node i into slot index[i]: its children's boxes, and for each child a node slot or a leaf's range.
+/// A single-leaf tree gets one node holding the leaf beside an empty box no ray enters.
+__global__ void fill_nodes(const Aabb* box, const std::int32_t* left, const std::int32_t* right,
+                           const std::int32_t* prim_start, const std::int32_t* prim_count,
+                           const std::int32_t* index, const std::int32_t* parent, std::int32_t n, TraceNode* out,
+                           std::int32_t* depth) {
+    const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    if (n == 1) {
+        TraceNode root{{}, {prim_start[0], prim_start[0]}, {prim_count[0], prim_count[0]}};
+        set_child_box(root, 0, box[0]);
+        set_child_box(root, 1, Aabb::empty());
+        out[0] = root;
+        *depth = 0;
+        return;
+    }
+    if (left[i] < 0) {  // a leaf: its depth is the edges up to the root (Bvh::depth() is their maximum)
+        std::int32_t d = 0;
+        for (std::int32_t p = parent[i]; p >= 0; p = parent[p]) ++d;
+        atomicMax(depth, d);
+        return;
+    }
+    TraceNode node;
+    const std::int32_t kids[2] = {left[i], right[i]};
+    for (int s = 0; s < 2; ++s) {
+        const std::int32_t c = kids[s];
+        const bool leaf = left[c] < 0;
+        set_child_box(node, s, box[c]);
+        node.child[s] = leaf ? prim_start[c] : index[c];
+        node.count[s] = leaf ? prim_count[c] : 0;
+    }
+    out[index[i]] = node;
+}
+
+template <class T>
+void upload(DeviceBuffer<T>& dst, const std::vector<T>& src, const char* what) {
+    dst = DeviceBuffer<T>(src.size(), what);
+    if (!src.empty())
+        check(cudaMemcpyAsync(dst.data(), src.data(), dst.bytes(), cudaMemcpyHostToDevice, backend_stream()), what);
+}
+
+}  // namespace
+
+void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
+    DeviceTrace& out = bvh.trace;
+    const auto n = static_cast<std::int32_t>(bvh.num_nodes);
+    out.prim_ids = bvh.prim_ids.data();
+    out.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
+    cudaStream_t s = backend_stream();
+    check(cudaMemsetAsync(out.depth.data(), 0, sizeof(std::int32_t), s), "tree depth");
+    if (n == 0) return;
+    out.triangles = DeviceBuffer<Triangle>(bvh.num_references, "trace triangles");
+    gather_triangles<<<blocks_for(bvh.num_references), kBlockSize, 0, s>>>(
+        mesh.vertices, static_cast<std::uint32_t>(mesh.num_vertices < UINT32_MAX ? mesh.num_vertices : UINT32_MAX),
+        mesh.faces, bvh.prim_ids.data(), static_cast<std::int64_t>(bvh.num_references), out.triangles.data());
+    check_launch("gather_triangles");
+
+    // A binary tree of n nodes has (n - 1) / 2 internal ones; the slot of each is the count of internal nodes
+    // before it in pre-order (an exclusive scan of the flags).
+    out.nodes = DeviceBuffer<TraceNode>(n == 1 ? 1 : static_cast<std::size_t>(n - 1) / 2, "trace nodes");
+    DeviceBuffer<std::int32_t> flag(n, "trace node flags"), index(n, "trace node slots"), parent(n, "node parents");
+    internal_flags<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), n, flag.data());
+    check_launch("internal_flags");
+    std::size_t temp_bytes = 0;
+    check(cub::DeviceScan::ExclusiveSum(nullptr, temp_bytes, flag.data(), index.data(), n, s),
+          "cub::DeviceScan::ExclusiveSum");
+    DeviceBuffer<unsigned char> temp(temp_bytes, "trace node scan temporaries");
+    check(cub::DeviceScan::ExclusiveSum(temp.data(), temp_bytes, flag.data(), index.data(), n, s),
+          "cub::DeviceScan::ExclusiveSum");
+    link_parents<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), bvh.right.data(), n, parent.data());
+    check_launch("link_parents");
+    fill_nodes<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.box.data(), bvh.left.data(), bvh.right.data(),
+                                                    bvh.prim_start.data(), bvh.prim_count.data(), index.data(),
+                                                    parent.data(), n, out.nodes.data(), out.depth.data());
+    check_launch("fill_nodes");
+}
+
+DeviceTrace upload_trace(const Bvh& bvh) {
+    DeviceTrace out;
+    upload(out.nodes, bvh.trace.nodes, "uploading the trace nodes");
+    upload(out.triangles, bvh.trace.triangles, "uploading the trace triangles");
+    upload(out.own_prim_ids, bvh.prim_ids, "uploading prim_ids");
+    out.prim_ids = out.own_prim_ids.data();
+    out.stack_size = std::max<std::int32_t>(1, bvh.trace.stack_size);
+    synchronize("uploading a BVH");
+    return out;
+}
+
+}  // namespace trbvh::cuda

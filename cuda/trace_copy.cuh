@@ -1,0 +1,14 @@
+// The build's last stage on the GPU: the trace copy of the final BVH (cpu::make_trace_copy's arrays, bit for
+// bit), so that a device-built BVH is traced where it lies, over the geometry it was built from.
+#pragma once
+
+#include "device_build.hpp"
+
+namespace trbvh::cuda {
+
+/// Enqueues the making of bvh.trace from the final arrays of `bvh` and the mesh they were built from: each
+/// internal node with both children's boxes side by side (pre-order kept, leaves turned into links), each
+/// reference's corners (a zero-area triangle collapsed to its first corner), and the tree's depth.
+void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh);
+
+}  // namespace trbvh::cuda
