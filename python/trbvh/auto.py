@@ -16,7 +16,7 @@ import numpy as np
 
 from .benchmark import CONFIGS
 from .calibration import CANDIDATES as CANDIDATE_CONFIGS, calibration_for
-from .crossover import Candidate, best_at
+from .crossover import Candidate, best_at, format_k
 
 TOP_DOWN = ("sweep_sah", "sbvh")
 CANDIDATE_DEVICES = tuple(CANDIDATE_CONFIGS)
@@ -45,13 +45,22 @@ def predicted_candidates(calibration: dict, triangles: int) -> list[Candidate]:
 
 def choose(triangles: int, rays_per_frame, device: str = "cpu") -> tuple[str, float, dict]:
     """(builder, split_budget, why) for a mesh of `triangles` and K = rays_per_frame on `device`; `why` holds K,
-    the predicted frame times of every candidate and the source of the numbers."""
+    the choice, a sentence giving the reason, the predicted frame times of every candidate and the source of the
+    numbers."""
     k = rays_per_frame_value(rays_per_frame)
     calibration = calibration_for(device)
     candidates = predicted_candidates(calibration, triangles)
     best = best_at(candidates, k)
     config = CONFIGS[best.name]
+    runner_up = min((c for c in candidates if c is not best), key=lambda c: c.frame_s(k), default=None)
+    reason = (f"{config.label}: the shortest predicted frame for {format_k(k)} rays on {triangles:,} triangles, "
+              f"{best.frame_s(k) * 1e3:.3g} ms (build {best.build_s * 1e3:.3g} ms + rays at "
+              f"{best.rays_per_s / 1e6:.3g} Mrays/s)")
+    if runner_up is not None:
+        reason += f", against {CONFIGS[runner_up.name].label}'s {runner_up.frame_s(k) * 1e3:.3g} ms"
+    reason += f"; from the {calibration['source']}"
     why = {"rays_per_frame": k, "choice": best.name, "label": config.label, "split_budget": config.split_budget,
+           "reason": reason,
            "triangles": int(triangles), "device": device,
            "predicted_frame_ms": {c.name: c.frame_s(k) * 1e3 for c in candidates},
            "predicted_build_ms": {c.name: c.build_s * 1e3 for c in candidates},

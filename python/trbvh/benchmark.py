@@ -262,6 +262,12 @@ def check_settings(settings: Settings) -> None:
         raise ValueError(f"rays: need at least 1000, got {settings.rays}")
     if settings.repeats < 1:
         raise ValueError(f"repeats: must be >= 1, got {settings.repeats}")
+    if settings.views is not None and settings.views < 1:
+        raise ValueError(f"views: must be >= 1, got {settings.views}")
+    if settings.demo_triangles < 100:
+        raise ValueError(f"demo_triangles: must be >= 100, got {settings.demo_triangles}")
+    if not settings.build_budget_s > 0:
+        raise ValueError(f"build_budget_s: must be > 0, got {settings.build_budget_s}")
 
 
 def run(scenes: list[str], settings: Settings, progress=None) -> dict:

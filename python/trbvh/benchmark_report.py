@@ -15,6 +15,10 @@ PAPER_RANGES = ("On the GPU the paper (Fig. 4, average of 20 scenes, GTX Titan) 
 GRID = np.logspace(4, 12, 801)
 
 
+def _runs(n: int, what: str = "run") -> str:
+    return f"{n} {what}" if n == 1 else f"{n} {what}s"
+
+
 def format_ms(ms: float) -> str:
     """Build times as the paper writes them: '9 ms', '56 ms', '3.1 s'."""
     if ms >= 1000:
@@ -162,8 +166,8 @@ def markdown(results: dict, png_name: str | None = None) -> str:
              f"Machine: {results['machine']}.{gpu_text} Date: {results['date']}. Device: {device}; "
              f"{results['threads']} threads. Scenes: {scenes}. {settings['rays']:,} diffuse rays per scene "
              "(split evenly over the viewpoints: primary rays -> hits -> cosine-weighted bounces, the same rays "
-             f"for every builder); Perf is the mean over viewpoints of the median of {settings['repeats']} runs "
-             f"after a warm-up. Build: median of up to {settings['repeats']} builds after a warm-up (fewer when a "
+             f"for every builder); Perf is the mean over viewpoints of the median of {_runs(settings['repeats'])} "
+             f"after a warm-up. Build: median of up to {_runs(settings['repeats'], 'build')} after a warm-up (fewer when a "
              f"build takes long: {settings['build_budget_s']:.0f} s budget per configuration), the whole "
              "trbvh.build(). Relative columns: arithmetic means over the scenes.")
     parts = [intro,
@@ -171,8 +175,8 @@ def markdown(results: dict, png_name: str | None = None) -> str:
              paper_table(results, TABLE4, "sbvh", "With splitting (shape of Table 4):", True),
              embree_table(results), crossover_section(results)]
     if png_name:
-        parts.append(f"Fig. 4: `{png_name}` (effective rate relative to SweepSAH's maximum, the Pareto frontier, "
-                     "the best ranges).")
+        parts.append(f"Fig. 4: ![effective ray throughput against rays per frame]({png_name}) (effective rate "
+                     "relative to SweepSAH's maximum, the Pareto frontier, the best ranges).")
     return "\n\n".join(p for p in parts if p) + "\n"
 
 

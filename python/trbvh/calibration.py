@@ -2,7 +2,9 @@
 measured once on a built-in scene and cached per device and library version.
 
 The cache lives in $TRBVH_CACHE_DIR, else $XDG_CACHE_HOME/trbvh, else ~/.cache/trbvh, as
-calibration-DEVICE-VERSION.json. Without a cached calibration, auto uses BUILTIN_DEFAULTS.
+calibration-DEVICE-VERSION.json. Without a cached calibration, auto uses BUILTIN_DEFAULTS. builder="auto" never
+measures by itself (a build call that sometimes takes seconds longer would surprise); `trbvh calibrate` or
+trbvh.calibrate() measures once and caches.
 """
 
 from __future__ import annotations
@@ -22,13 +24,17 @@ CANDIDATES = {"cpu": ("lbvh", "trbvh", "trbvh_split", "sweep_sah", "sbvh"),
 CALIBRATION_TRIANGLES = 100_000
 CALIBRATION_RAYS = 100_000
 
-# Measured with trbvh.calibrate("cpu") on the 2-core development machine (Intel Xeon, 2 cores, shared with other
-# work while measuring, so noisy): demo scene of 100,000 triangles, 100,000 diffuse rays from 2 viewpoints.
-# The CUDA entries are the paper's DRAGON figures (Tables 3 and 4, GTX Titan: 871,414 triangles; LBVH 7 ms and
-# 188.5 Mrays/s, ours 24 ms and 213.1, ours with 30% splits 30 ms and 220.9), until a GPU calibration is cached.
+# CPU: measured with `trbvh calibrate` on the 2-core development machine (an Intel Xeon, 2 threads) at a quiet
+# moment: the demo scene of 100,000 triangles, 100,000 diffuse rays from 2 viewpoints. On the GPU: the paper's
+# DRAGON figures (Tables 3 and 4, GTX Titan, 871,414 triangles: LBVH 7 ms and 188.5 Mrays/s, ours 24 ms and 213.1,
+# ours with 30% splits 30 ms and 220.9), until `trbvh calibrate --device cuda` caches this GPU's.
 BUILTIN_DEFAULTS = {
-    "cpu": {"source": "built-in defaults (2-core Xeon, demo scene of 100,000 triangles)", "triangles": 100_000,
-            "candidates": {"lbvh": {"build_s": 0.0, "rays_per_s": 0.0}}},
+    "cpu": {"source": "built-in defaults (2-core Intel Xeon, demo scene of 100,000 triangles)", "triangles": 100_000,
+            "candidates": {"lbvh": {"build_s": 0.0216, "rays_per_s": 2.87e6},
+                           "trbvh": {"build_s": 0.0325, "rays_per_s": 3.81e6},
+                           "trbvh_split": {"build_s": 0.0817, "rays_per_s": 3.87e6},
+                           "sweep_sah": {"build_s": 0.0716, "rays_per_s": 3.76e6},
+                           "sbvh": {"build_s": 0.4024, "rays_per_s": 3.36e6}}},
     "cuda": {"source": "built-in defaults (paper Tables 3 and 4, GTX Titan, DRAGON)", "triangles": 871_414,
              "candidates": {"lbvh": {"build_s": 0.007, "rays_per_s": 188.5e6},
                             "trbvh": {"build_s": 0.024, "rays_per_s": 213.1e6},
@@ -59,8 +65,11 @@ def cache_path(device: str = "cpu") -> Path:
 
 
 def _valid(data, device: str) -> bool:
+    """A calibration of this device, library version and machine (a home folder shared between machines holds
+    one file per device, so the machine's name is checked too), with usable numbers."""
     try:
-        ok = data["schema"] == SCHEMA and data["device"] == device and data["version"] == library_version()
+        ok = (data["schema"] == SCHEMA and data["device"] == device and data["version"] == library_version()
+              and data["machine"] == machine())
         cands = data["candidates"]
         return ok and int(data["triangles"]) > 1 and bool(cands) and all(
             key in CONFIGS and float(c["build_s"]) >= 0 and float(c["rays_per_s"]) > 0 for key, c in cands.items())
@@ -69,7 +78,8 @@ def _valid(data, device: str) -> bool:
 
 
 def load_calibration(device: str = "cpu") -> dict | None:
-    """The cached calibration of this device and library version, or None when there is none or it is unreadable."""
+    """The cached calibration of this device, library version and machine, or None when there is none, it is
+    unreadable, or it was made by another version or on another machine."""
     path = cache_path(device)
     try:
         data = json.loads(path.read_text())

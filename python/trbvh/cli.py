@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 
 from rich.console import Console
@@ -12,8 +11,8 @@ from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeEl
 from rich.table import Table
 
 from . import BUILDERS, build, demo_scene, load_mesh
-from .benchmark import CONFIGS, Settings, scene_rays, timed_builds, trace_rate
-from .crossover import Candidate, best_ranges, describe_ranges
+from .benchmark import CONFIGS, Settings, check_settings, scene_rays
+from .crossover import Candidate, Range, best_ranges, describe_ranges
 
 DEMO_CONFIGS = ("lbvh", "trbvh", "trbvh_split", "sweep_sah", "sbvh")
 
@@ -26,32 +25,32 @@ def _progress(console: Console) -> Progress:
 def cmd_demo(args) -> int:
     """Builds the demo scene with every builder (and TRBVH with 30% splits), then traces diffuse rays in each BVH
     and ends with the crossover summary: the ranges of rays per frame where each builder gives the shortest frame."""
+    from .benchmark import measure_config, scene_crossover
+
     console = Console()
     with console.status(f"generating the demo scene ({args.triangles:,} triangles)"):
         mesh = demo_scene(args.triangles)
-    table = Table(title=f"trbvh demo: procedural town, {mesh.num_triangles:,} triangles")
-    for col in ("builder", "split budget", "triangles", "build ms", "Mtris/s", "SAH", "Mrays/s"):
-        table.add_column(col, justify="right" if col != "builder" else "left")
-    settings = Settings(rays=args.rays, repeats=3, views=2, threads=args.threads)
+    settings = Settings(rays=args.rays, repeats=3, build_budget_s=4.0, views=2, threads=args.threads)
+    check_settings(settings)
     with console.status("diffuse rays from 2 viewpoints"):
         _, _, rays = scene_rays(mesh, None, settings)
-    candidates = []
+    table = Table(title=f"trbvh demo: procedural town, {mesh.num_triangles:,} triangles")
+    for col in ("builder", "split budget", "build ms", "Mtris/s", "SAH", "Mrays/s"):
+        table.add_column(col, justify="right" if col != "builder" else "left")
+    rows = []
     for key in DEMO_CONFIGS:
         config = CONFIGS[key]
-        with console.status(f"building with {config.label}"):
-            times, bvh = timed_builds(lambda: build(mesh.vertices, mesh.faces, builder=config.builder,
-                                                    split_budget=config.split_budget, threads=args.threads),
-                                      repeats=3, budget_s=10.0)
-        with console.status(f"tracing {sum(len(o) for o, _ in rays):,} diffuse rays with {config.label}"):
-            rate = statistics.mean(trace_rate(lambda o, d: bvh.intersect(o, d, threads=args.threads), rays, 3))
-        ms = statistics.median(times)
-        candidates.append(Candidate(config.label, ms / 1e3, rate))
-        table.add_row(config.builder, f"{config.split_budget:.1f}", f"{mesh.num_triangles:,}", f"{ms:.1f}",
-                      f"{mesh.num_triangles / ms / 1e3:.1f}", f"{bvh.sah_cost():.2f}", f"{rate / 1e6:.2f}")
+        with console.status(f"{config.label}: building, then tracing {sum(len(o) for o, _ in rays):,} diffuse rays"):
+            row = measure_config(mesh, config, rays, settings, single_thread=False)
+        rows.append(row)
+        table.add_row(config.builder, f"{config.split_budget:.1f}", f"{row['build_ms']:.1f}",
+                      f"{mesh.num_triangles / row['build_ms'] / 1e3:.1f}", f"{row['sah']:.2f}", f"{row['mrays']:.2f}")
     console.print(table)
-    console.print("Crossover (paper Fig. 4): fastest frame, build + K rays, for K rays per frame in [1e4, 1e12]: "
-                  + describe_ranges(best_ranges(candidates)))
-    console.print("The paper, on a GPU: LBVH below 7M rays per frame, TRBVH 7M–25G, SweepSAH beyond.")
+    ranges = [Range(r["config"], r["k_from"], r["k_to"]) for r in scene_crossover(rows)["ranges"]]
+    console.print("Crossover (paper Fig. 4), the shortest frame (build + K rays) for K rays per frame in [1e4, 1e12]"
+                  f" on this machine's CPU: {describe_ranges(ranges, lambda key: CONFIGS[key].label)}.")
+    console.print("The paper, on a GPU (GTX Titan, average of 20 scenes): LBVH below 7M rays per frame, TRBVH "
+                  "7M–25G, SweepSAH beyond. `trbvh bench` measures this on your scenes.")
     return 0
 
 
@@ -111,7 +110,8 @@ def cmd_calibrate(args) -> int:
             data = calibrate(args.device, triangles=args.triangles, rays=args.rays, threads=args.threads,
                              progress=progress)
         data["source"] = f"calibration just measured, cached in {data['path']}"
-    table = Table(title=f"builder='auto' on {args.device}: {data['source']}; scene of {data['triangles']:,} triangles")
+    console.print(f"builder='auto' on {args.device}: {data['source']}; scene of {data['triangles']:,} triangles")
+    table = Table()
     for col in ("configuration", "build ms", "Mrays/s"):
         table.add_column(col, justify="right" if col != "configuration" else "left")
     for key, c in data["candidates"].items():
@@ -122,11 +122,24 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def _render_camera(args, mesh, bvh):
+    """--viewpoint K: the benchmark's viewpoint K; else an interior is seen from its first viewpoint (from
+    outside, a closed building shows only its walls) and an object framed from --azimuth/--elevation."""
+    from . import rays as rays_module
+    from .camera import AXES, frame_camera
+
+    up = AXES[args.up] if args.up else None
+    if args.viewpoint is not None or (args.azimuth is None and args.elevation is None
+                                      and rays_module.scene_kind(mesh, bvh=bvh) == "interior"):
+        index = args.viewpoint or 0
+        return rays_module.viewpoints(mesh, max(index + 1, 3), bvh=bvh)[index]
+    return frame_camera(mesh.vertices, azimuth=35.0 if args.azimuth is None else args.azimuth,
+                        elevation=25.0 if args.elevation is None else args.elevation, up=up)
+
+
 def cmd_render(args) -> int:
     import os
 
-    from . import rays as rays_module
-    from .camera import AXES, frame_camera
     from .render import ambient_occlusion, save_gray, save_heatmap, traversal_steps
 
     if not args.output.lower().endswith(".png"):
@@ -137,6 +150,10 @@ def cmd_render(args) -> int:
     for name in ("width", "height", "samples"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name}: must be >= 1, got {getattr(args, name)}")
+    if args.viewpoint is not None and args.viewpoint < 0:
+        raise ValueError(f"--viewpoint: must be >= 0, got {args.viewpoint}")
+    if args.max_steps is not None and not args.max_steps > 0:
+        raise ValueError(f"--max-steps: must be > 0, got {args.max_steps}")
     console = Console()
     mesh = demo_scene(args.demo_triangles) if args.file == "demo" else load_mesh(args.file)
     if mesh.num_triangles == 0:
@@ -145,12 +162,9 @@ def cmd_render(args) -> int:
     if args.builder == "auto":
         options["rays_per_frame"] = args.width * args.height * (1 if args.heatmap else 1 + args.samples)
     bvh = build(mesh.vertices, mesh.faces, builder=args.builder, threads=args.threads, **options)
-    up = AXES[args.up] if args.up else None
-    if args.viewpoint is not None:
-        cameras = rays_module.viewpoints(mesh, max(args.viewpoint + 1, 3), bvh=bvh)
-        camera = cameras[args.viewpoint]
-    else:
-        camera = frame_camera(mesh.vertices, azimuth=args.azimuth, elevation=args.elevation, up=up)
+    if "auto" in bvh.stats:
+        console.print(f"builder='auto' for {options['rays_per_frame']:,} rays: {bvh.stats['auto']['reason']}")
+    camera = _render_camera(args, mesh, bvh)
     if args.heatmap:
         steps = traversal_steps(bvh, camera, args.width, args.height, threads=args.threads)
         vmax = save_heatmap(args.output, steps, args.max_steps)
@@ -218,8 +232,10 @@ def main(argv=None) -> int:
                                                                       "(default: 99th percentile)")
     render.add_argument("--builder", default="trbvh", choices=BUILDERS + ("auto",))
     render.add_argument("--viewpoint", type=int, default=None, help="look from the benchmark's viewpoint K instead")
-    render.add_argument("--azimuth", type=float, default=35.0)
-    render.add_argument("--elevation", type=float, default=25.0)
+    render.add_argument("--azimuth", type=float, default=None, help="degrees around the up axis (default 35)")
+    render.add_argument("--elevation", type=float, default=None, help="degrees above the horizon (default 25); "
+                                                                      "without either, interiors are seen from "
+                                                                      "within")
     render.add_argument("--up", choices=("x", "y", "z"), default=None, help="the world's up axis (default: z for "
                                                                            "flat scenes, else y)")
     render.add_argument("--demo-triangles", type=int, default=200_000)

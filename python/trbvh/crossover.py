@@ -76,8 +76,10 @@ def best_ranges(candidates: list[Candidate], k_min: float = 1e4, k_max: float = 
             if c is current:
                 continue
             kc = crossover_point(current, c)
-            # Only candidates that trace faster take over as K grows.
-            if kc is not None and kc > k * (1 + 1e-12) and c.rays_per_s > current.rays_per_s and kc < k_next:
+            # Only candidates that trace faster take over as K grows; of several crossing at one K, the fastest.
+            if kc is None or kc <= k * (1 + 1e-12) or c.rays_per_s <= current.rays_per_s:
+                continue
+            if kc < k_next * (1 - 1e-9) or (kc <= k_next * (1 + 1e-9) and c.rays_per_s > nxt.rays_per_s):
                 nxt, k_next = c, kc
         if nxt is None or k_next >= k_max:
             ranges.append(Range(current.name, k, k_max))

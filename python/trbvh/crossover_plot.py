@@ -25,7 +25,11 @@ def _panel(ax, title: str, curves: dict, ranges: list[Range], names: dict, refer
                 label="Embree (reference, 1-thread trace)")
     frontier = np.max(np.stack(list(curves.values())), axis=0)
     ax.plot(GRID, frontier, color="k", linewidth=6, alpha=0.15, solid_capstyle="butt", label="Pareto frontier")
-    top = max(1.05, float(np.max(frontier)) * 1.12)
+    # Scaled to the builders; Embree's curve, when higher, runs off the top with its plateau written there.
+    top = max(1.05, float(np.max(frontier)) * 1.15)
+    if reference is not None and float(np.max(reference)) > top:
+        ax.text(GRID[-1], top * 0.985, f"Embree plateau {float(np.max(reference)):.2f} ↑", ha="right", va="top",
+                fontsize=7, color=COLORS["embree"])
     for r in ranges:
         ax.axvspan(r.k_from, r.k_to, ymin=0.0, ymax=0.035, color=COLORS.get(r.name, "k"),
                    alpha=0.9 if r.name not in SPLITTING else 0.5)
