@@ -8,9 +8,10 @@ the same rays for every builder. Embree (embreex) is measured on the same rays a
 scene's commit (TriangleMesh creation and the first run()), its trace embreex's run(), which is single-threaded,
 so our trace is measured with all threads and with one, and the per-thread comparison uses the latter.
 
-On device="cuda", lbvh and trbvh build on the GPU (timed there, host arrays uploaded inside the timing) while
-SweepSAH and SBVH build on the CPU, as in the paper. GPU ray queries do not exist yet: rays are traced on the
-CPU, on the CPU build of the same configuration, whose arrays are identical to the GPU's (checked by SAH here).
+On device="cuda", lbvh and trbvh build on the GPU (wall time of trbvh.build() from host arrays, the upload
+included) while SweepSAH and SBVH build on the CPU, as in the paper; every BVH is traced on the GPU (a CPU build
+is uploaded at its first query, outside the timing), its rate from the kernel's own time (CUDA events), the rays
+uploaded and the hits copied back outside it. There is no single-thread trace and no Embree row on the GPU.
 """
 
 from __future__ import annotations
@@ -163,6 +164,20 @@ def trace_rate(trace, rays: list, repeats: int) -> list[float]:
     return rates
 
 
+def gpu_trace_rate(bvh, rays: list, repeats: int) -> list[float]:
+    """Rays per second on the GPU of each viewpoint's rays: the kernel's time (CUDA events, without the upload of
+    the rays and the copy of the hits), median of `repeats` launches after a warm-up launch."""
+    from . import _cuda_trace  # the kernel's time is not part of the public Hits
+
+    rates = []
+    for origins, directions in rays:
+        _cuda_trace.intersect(bvh, origins, directions, 0.0, np.inf, False)
+        ms = statistics.median(_cuda_trace.intersect(bvh, origins, directions, 0.0, np.inf, False)[1]
+                               for _ in range(repeats))
+        rates.append(len(origins) / (ms / 1e3))
+    return rates
+
+
 def scene_rays(mesh, kind: str | None, settings: Settings, seed: int = 1):
     """The viewpoints (their kind, their cameras) and each one's diffuse rays, traced with an LBVH."""
     tracer = build(mesh.vertices, mesh.faces, builder="lbvh", threads=settings.threads)
@@ -180,8 +195,8 @@ def _build_config(mesh, config: Config, device: str, threads):
 
 
 def measure_config(mesh, config: Config, rays: list, settings: Settings, *, single_thread: bool = True) -> dict:
-    """Build times, SAH, references and ray rates (all threads, and one thread when single_thread) of one
-    configuration on one scene."""
+    """Build times, SAH, references and ray rates (all threads, and one thread when single_thread; on the GPU
+    when settings.device is "cuda") of one configuration on one scene."""
     device = settings.device if config.builder in GPU_BUILDERS else "cpu"
     times, bvh = timed_builds(_build_config(mesh, config, device, settings.threads), settings.repeats,
                               settings.build_budget_s)
@@ -191,10 +206,10 @@ def measure_config(mesh, config: Config, rays: list, settings: Settings, *, sing
            "split_budget": config.split_budget, "build_device": device, "build_ms": statistics.median(times),
            "build_ms_runs": times, "sah": sah, "references": stats["references"],
            "split_references": stats["split_references"], "triangles": stats["triangles"]}
-    if device != "cpu":
-        bvh = _build_config(mesh, config, "cpu", settings.threads)()
-        row["trace_on"] = "cpu build of the same configuration"
-        row["cpu_sah_equal"] = bvh.sah_cost() == sah
+    if settings.device == "cuda":
+        rate = gpu_trace_rate(bvh, rays, settings.repeats)
+        row.update(trace_device="cuda", mrays_per_view=[r / 1e6 for r in rate], mrays=float(np.mean(rate)) / 1e6)
+        return row
     rate = trace_rate(lambda o, d: bvh.intersect(o, d, threads=settings.threads), rays, settings.repeats)
     row.update(mrays_per_view=[r / 1e6 for r in rate], mrays=float(np.mean(rate)) / 1e6)
     if single_thread:
@@ -289,7 +304,8 @@ def run(scenes: list[str], settings: Settings, progress=None) -> dict:
             progress.update(task, advance=advance, description=text)
 
     results = {"machine": machine(), "date": datetime.date.today().isoformat(), "device": settings.device,
-               "threads": settings.threads or os.cpu_count(), "settings": settings.__dict__ | {"configs": list(settings.configs)},
+               "threads": settings.threads or os.cpu_count(),
+               "settings": settings.__dict__ | {"configs": list(settings.configs)},
                "embree": embree, "scenes": []}
     if settings.device == "cuda":
         from .info import build_info

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .crossover import Candidate, Range, best_ranges_on_grid, describe_ranges, relative_curves
+from .crossover import Candidate, Range, best_ranges, best_ranges_on_grid, describe_ranges, relative_curves
 
 TABLE3 = ("sweep_sah", "trbvh", "lbvh")
 TABLE4 = ("sbvh", "trbvh", "trbvh_split")
@@ -140,17 +140,17 @@ def crossover_section(results: dict) -> str:
         lines.append(f"- average of the {len(results['scenes'])} scenes (mean relative effective rate, "
                      f"on a grid of 100 points per decade): {describe_ranges(average_ranges(results), label)}")
     no_split = [k for k in names if k in ("lbvh", "trbvh", "sweep_sah")]
-    if len(no_split) > 1 and len(no_split) < len(names):
-        ranges = average_ranges(results, no_split) if len(results["scenes"]) > 1 else None
-        if ranges:
-            lines.append(f"- average, builders without splitting only: {describe_ranges(ranges, label)}")
-    trace_note = ""
-    if results["device"] != "cpu":
-        trace_note = (" GPU ray queries do not exist yet: every ray rate here is the CPU's, on the CPU build of "
-                      "the same configuration (identical arrays), so the GPU builds meet CPU traversal; with a GPU "
-                      "tracer s times faster for every builder, each crossover K would move up by s.")
+    if 1 < len(no_split) < len(names):
+        if len(results["scenes"]) > 1:
+            ranges, what = average_ranges(results, no_split), "average"
+        else:
+            ranges = best_ranges(scene_candidates(results["scenes"][0], no_split), 1e4, 1e12)
+            what = results["scenes"][0]["name"]
+        lines.append(f"- {what}, builders without splitting only: {describe_ranges(ranges, label)}")
+    where = (f"rates with {results['threads']} threads" if results["device"] == "cpu" else
+             "rates on the GPU (kernel time), builds of SweepSAH and SBVH on the CPU")
     return ("Crossover (Fig. 4): the builder with the shortest frame, build + K / rate, for K rays per frame in "
-            f"[1e4, 1e12], rates with {results['threads']} threads.{trace_note}\n\n" + "\n".join(lines)
+            f"[1e4, 1e12], {where}.\n\n" + "\n".join(lines)
             + f"\n\n{PAPER_RANGES}")
 
 
@@ -158,7 +158,9 @@ def markdown(results: dict, png_name: str | None = None) -> str:
     settings = results["settings"]
     scenes = ", ".join(f"{s['name']} ({s['triangles']:,} triangles, {s['kind']}, {len(s['viewpoints'])} viewpoints)"
                        for s in results["scenes"])
-    device = "CPU" if results["device"] == "cpu" else "GPU builds of lbvh/trbvh (SweepSAH and SBVH on the CPU)"
+    device = ("CPU" if results["device"] == "cpu" else
+              "GPU (LBVH and TRBVH built on the GPU, SweepSAH and SBVH on the CPU; every BVH traced on the GPU, Perf "
+              "from the kernel's time)")
     gpu = results.get("gpu")
     gpu_text = (f" GPU: {gpu.get('name', 'unknown')} (CUDA runtime {gpu.get('cuda_runtime_version')})." if gpu
                 else "")
@@ -167,9 +169,9 @@ def markdown(results: dict, png_name: str | None = None) -> str:
              f"{results['threads']} threads. Scenes: {scenes}. {settings['rays']:,} diffuse rays per scene "
              "(split evenly over the viewpoints: primary rays -> hits -> cosine-weighted bounces, the same rays "
              f"for every builder); Perf is the mean over viewpoints of the median of {_runs(settings['repeats'])} "
-             f"after a warm-up. Build: median of up to {_runs(settings['repeats'], 'build')} after a warm-up (fewer when a "
-             f"build takes long: {settings['build_budget_s']:.0f} s budget per configuration), the whole "
-             "trbvh.build(). Relative columns: arithmetic means over the scenes.")
+             f"after a warm-up. Build: median of up to {_runs(settings['repeats'], 'build')} after a warm-up "
+             f"(fewer when a build takes long: {settings['build_budget_s']:.0f} s budget per configuration), the "
+             "whole trbvh.build(). Relative columns: arithmetic means over the scenes.")
     parts = [intro,
              paper_table(results, TABLE3, "sweep_sah", "Without splitting (shape of Table 3):", False),
              paper_table(results, TABLE4, "sbvh", "With splitting (shape of Table 4):", True),

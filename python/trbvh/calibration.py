@@ -100,8 +100,8 @@ def calibrate(device: str = "cpu", *, triangles: int = CALIBRATION_TRIANGLES, ra
               threads: int | None = None, save: bool = True, progress=None) -> dict:
     """Measures every candidate configuration of builder="auto" on ``device`` (build time: median of 3 builds
     after a warm-up; ray rate: diffuse rays from 2 viewpoints, as `trbvh bench`) on the demo scene of
-    ``triangles`` triangles, and caches the result (save=True) for later auto builds. On "cuda" the builds run on
-    the GPU and the rays are traced on the CPU (there are no GPU ray queries yet). Returns the calibration.
+    ``triangles`` triangles, and caches the result (save=True) for later auto builds. On "cuda" the builds run and
+    the rays are traced on the GPU. Returns the calibration.
     progress: a rich.progress.Progress to report to, or None."""
     device = _device(device)
     keys = CANDIDATES[device]
@@ -125,7 +125,7 @@ def calibrate(device: str = "cpu", *, triangles: int = CALIBRATION_TRIANGLES, ra
     data = {"schema": SCHEMA, "device": device, "version": library_version(), "machine": machine(),
             "threads": threads or os.cpu_count(), "created": datetime.datetime.now().isoformat(timespec="seconds"),
             "scene": "demo", "triangles": mesh.num_triangles, "rays": sum(len(o) for o, _ in ray_sets),
-            "trace_device": "cpu", "candidates": candidates}
+            "trace_device": device, "candidates": candidates}
     if save:
         path = cache_path(device)
         path.parent.mkdir(parents=True, exist_ok=True)

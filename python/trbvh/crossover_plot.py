@@ -66,8 +66,8 @@ def plot_crossover(results: dict, path) -> None:
     if len(scenes) > 1:
         embree = [_embree_curve(s) for s in scenes]
         reference = np.mean(embree, axis=0) if all(e is not None for e in embree) else None
-        panels.append((f"average of {len(scenes)} scenes", {k: np.asarray(v) for k, v in average_curves(results).items()},
-                       average_ranges(results), reference))
+        average = {k: np.asarray(v) for k, v in average_curves(results).items()}
+        panels.append((f"average of {len(scenes)} scenes", average, average_ranges(results), reference))
     for s in scenes:
         curves = {k: np.asarray(v) for k, v in
                   relative_curves(scene_candidates(s), GRID, reference_rate(s)).items()}
@@ -81,7 +81,8 @@ def plot_crossover(results: dict, path) -> None:
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     handles, legend_labels = axes.flat[0].get_legend_handles_labels()
-    device = "CPU" if results["device"] == "cpu" else "GPU builds, CPU traces (no GPU ray queries yet)"
+    gpu = results.get("gpu", {}).get("name", "")
+    device = "CPU" if results["device"] == "cpu" else f"GPU {gpu}, SweepSAH and SBVH built on the CPU"
     fig.suptitle(f"Effective ray throughput K / (build + K / rate) relative to SweepSAH's maximum ({device}; "
                  f"{results['machine']}, {results['threads']} threads)", fontsize=10)
     fig.legend(handles, legend_labels, loc="lower center", ncol=min(8, len(handles)), fontsize=8, frameon=False)
