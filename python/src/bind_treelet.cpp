@@ -116,8 +116,8 @@ py::list subset_schedule(int n, int width) {
     return rounds;
 }
 
-template <class T>
-py::array_t<T> to_array(const std::vector<T>& v) {
+template <class T, class A>
+py::array_t<T> to_array(const std::vector<T, A>& v) {
     py::array_t<T> out(static_cast<py::ssize_t>(v.size()));
     std::copy(v.begin(), v.end(), out.mutable_data());
     return out;

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cpu/no_init_vector.hpp"
 #include "trbvh/core/aabb.hpp"
 
 namespace trbvh::cpu {
@@ -16,8 +17,8 @@ namespace trbvh::cpu {
 /// Triangle references: the boxes a builder partitions. Without splitting there is one per triangle;
 /// pre-splitting (§5) makes several boxes point at one triangle.
 struct References {
-    std::vector<Aabb> box;
-    std::vector<std::int32_t> prim;
+    NoInitVector<Aabb> box;
+    NoInitVector<std::int32_t> prim;
     /// The box (over doubled centroids) the LBVH's Morton grid spans; empty means the bounds of these
     /// references' doubled centroids. Pre-splitting sets it to the grid whose planes it cut at (§5.2).
     Aabb morton_bounds = Aabb::empty();
@@ -27,20 +28,21 @@ struct References {
 
 struct BinaryTree {
     std::int32_t num_leaves = 0;
-    std::vector<std::int32_t> left, right;  ///< children of the internal nodes, size m-1
-    std::vector<std::int32_t> parent;       ///< size 2m-1; -1 at the root
-    std::vector<Aabb> box;                  ///< size 2m-1
-    std::vector<float> area;                ///< half surface area of box, size 2m-1
-    std::vector<std::int32_t> count;        ///< N(n): references in the subtree
-    std::vector<float> cost;                ///< C(n): Eq. 2
-    std::vector<std::int32_t> leaf_ref;     ///< reference of leaf k, size m
+    NoInitVector<std::int32_t> left, right; ///< children of the internal nodes, size m-1
+    NoInitVector<std::int32_t> parent;     ///< size 2m-1; -1 at the root
+    NoInitVector<Aabb> box;                ///< size 2m-1
+    NoInitVector<float> area;              ///< half surface area of box, size 2m-1
+    NoInitVector<std::int32_t> count;      ///< N(n): references in the subtree
+    NoInitVector<float> cost;              ///< C(n): Eq. 2
+    NoInitVector<std::int32_t> leaf_ref;   ///< reference of leaf k, size m
 
     std::int32_t num_nodes() const { return num_leaves > 0 ? 2 * num_leaves - 1 : 0; }
     std::int32_t num_internal() const { return num_leaves > 0 ? num_leaves - 1 : 0; }
     bool is_leaf(std::int32_t node) const { return node >= num_internal(); }
     std::int32_t leaf_node(std::int32_t k) const { return num_internal() + k; }
 
-    /// Sizes every array for m leaves.
+    /// Sizes every array for m leaves. Only the root's parent (-1) is set: the builder links every node
+    /// and the fit (bottom_up_fit) sets every box, area, N and C.
     void resize(std::int32_t m);
 };
 

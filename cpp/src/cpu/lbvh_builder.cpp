@@ -10,9 +10,8 @@ namespace trbvh::cpu {
 
 void build_lbvh_tree(const References& refs, const BuildConfig& config, int threads, BinaryTree& tree,
                      StageTimer& timer) {
-    std::vector<std::uint64_t> codes = morton_codes(refs, morton_grid_bounds(refs, threads), threads);
-    std::vector<std::int32_t> order(refs.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::int32_t>(i);
+    NoInitVector<std::int32_t> order;
+    NoInitVector<std::uint64_t> codes = morton_codes(refs, morton_grid_bounds(refs, threads), order, threads);
     timer.lap("morton");
     radix_sort_pairs(codes, order, kMortonBits, threads);
     timer.lap("sort");

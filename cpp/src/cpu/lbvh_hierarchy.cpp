@@ -4,13 +4,14 @@
 
 namespace trbvh::cpu {
 
-void lbvh_hierarchy(const std::vector<std::uint64_t>& sorted_codes, const std::vector<std::int32_t>& sorted_refs,
+void lbvh_hierarchy(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
                     BinaryTree& tree, int threads) {
     const std::int32_t m = static_cast<std::int32_t>(sorted_codes.size());
     tree.resize(m);
-    for (std::int32_t k = 0; k < m; ++k) tree.leaf_ref[k] = sorted_refs[k];
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int32_t i = 0; i < m - 1; ++i) {
+    for (std::int32_t i = 0; i < m; ++i) {
+        tree.leaf_ref[i] = sorted_refs[i];
+        if (i == m - 1) continue;
         KarrasNode node = karras_internal_node(sorted_codes.data(), m, i);
         tree.left[i] = node.left;
         tree.right[i] = node.right;

@@ -9,7 +9,7 @@
 namespace trbvh::cpu {
 
 /// Sizes `tree` for the sorted references and links every node; leaf k holds sorted_refs[k].
-void lbvh_hierarchy(const std::vector<std::uint64_t>& sorted_codes, const std::vector<std::int32_t>& sorted_refs,
+void lbvh_hierarchy(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
                     BinaryTree& tree, int threads);
 
 }  // namespace trbvh::cpu

@@ -30,12 +30,17 @@ Aabb morton_grid_bounds(const References& refs, int threads) {
     return refs.morton_bounds.is_empty() ? centroid_bounds(refs, threads) : refs.morton_bounds;
 }
 
-std::vector<std::uint64_t> morton_codes(const References& refs, const Aabb& bounds, int threads) {
+NoInitVector<std::uint64_t> morton_codes(const References& refs, const Aabb& bounds, NoInitVector<std::int32_t>& order,
+                                         int threads) {
     const std::int64_t m = static_cast<std::int64_t>(refs.size());
-    std::vector<std::uint64_t> codes(static_cast<std::size_t>(m));
+    NoInitVector<std::uint64_t> codes(static_cast<std::size_t>(m));
+    order.resize(static_cast<std::size_t>(m));
     const MortonGrid grid = morton_grid(bounds);
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int64_t i = 0; i < m; ++i) codes[i] = morton_code(grid, refs.box[i].centroid2());
+    for (std::int64_t i = 0; i < m; ++i) {
+        codes[i] = morton_code(grid, refs.box[i].centroid2());
+        order[i] = static_cast<std::int32_t>(i);
+    }
     return codes;
 }
 

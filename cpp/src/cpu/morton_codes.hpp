@@ -14,6 +14,9 @@ Aabb centroid_bounds(const References& refs, int threads);
 /// The box the Morton grid of `refs` spans: refs.morton_bounds when set, else centroid_bounds.
 Aabb morton_grid_bounds(const References& refs, int threads);
 
-std::vector<std::uint64_t> morton_codes(const References& refs, const Aabb& centroid_bounds, int threads);
+/// The Morton code of every reference over the grid of `centroid_bounds`; `order` receives 0, 1, …, m−1 (the
+/// references' ids, which the sort permutes alongside).
+NoInitVector<std::uint64_t> morton_codes(const References& refs, const Aabb& centroid_bounds, NoInitVector<std::int32_t>& order,
+                                         int threads);
 
 }  // namespace trbvh::cpu

@@ -105,7 +105,7 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     if (s_max <= 0) return triangles;
 
     // §5.2: the priorities over the grid the LBVH of the unsplit triangles would use.
-    const Aabb grid_bounds = centroid_bounds(triangles, threads);
+    const Aabb grid_bounds = morton_grid_bounds(triangles, threads);
     const MortonGrid grid = morton_grid(grid_bounds);
     std::vector<float> priority(static_cast<std::size_t>(m));
 #pragma omp parallel for num_threads(threads) schedule(static)

@@ -8,11 +8,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "cpu/no_init_vector.hpp"
+
 namespace trbvh::cpu {
 
 /// Sorts keys ascending, permuting values alongside, over the low `key_bits` bits. Equal keys keep
-/// their input order.
-void radix_sort_pairs(std::vector<std::uint64_t>& keys, std::vector<std::int32_t>& values, int key_bits,
+/// their input order. Digits of up to 12 bits, as few passes as key_bits allows; a pass whose digit is
+/// the same in every key is skipped.
+void radix_sort_pairs(NoInitVector<std::uint64_t>& keys, NoInitVector<std::int32_t>& values, int key_bits,
                       int threads);
 
 }  // namespace trbvh::cpu

@@ -6,6 +6,7 @@
 
 namespace trbvh::cpu {
 
+/// The references of `mesh`, with morton_bounds set to their doubled centroids' bounds.
 References triangle_references(const MeshView& mesh, int threads);
 
 }  // namespace trbvh::cpu

@@ -10,8 +10,8 @@ namespace trbvh::cpu {
 SweepOrders sorted_by_centroid(const std::vector<SweepItem>& items, int threads) {
     const std::int64_t n = static_cast<std::int64_t>(items.size());
     SweepOrders orders;
-    std::vector<std::uint64_t> keys(items.size());
-    std::vector<std::int32_t> index(items.size());
+    NoInitVector<std::uint64_t> keys(items.size());
+    NoInitVector<std::int32_t> index(items.size());
     for (int axis = 0; axis < 3; ++axis) {
 #pragma omp parallel for num_threads(threads) schedule(static)
         for (std::int64_t i = 0; i < n; ++i) {
