@@ -25,14 +25,16 @@
 namespace trbvh {
 
 /// The final BVH in the layout above, with what ray queries read (trace) and the build's statistics.
+/// A Bvh owns all its data (the caller's mesh may be freed after build()); a const Bvh may be traced from
+/// several threads at once.
 struct Bvh {
-    std::vector<Aabb> box;
-    std::vector<std::int32_t> left, right;
-    std::vector<std::int32_t> prim_start, prim_count;
-    std::vector<std::int32_t> prim_ids;
+    std::vector<Aabb> box;  ///< bounds of each node
+    std::vector<std::int32_t> left, right;  ///< child node ids, -1 for a leaf
+    std::vector<std::int32_t> prim_start, prim_count;  ///< each node's range of prim_ids; count 0 if internal
+    std::vector<std::int32_t> prim_ids;  ///< the input triangle of each reference, leaves left to right
 
-    SahParams sah{};
-    std::string builder;
+    SahParams sah{};  ///< the Ci and Ct the build used (Eq. 1, 2), and sah_cost() reports with
+    std::string builder;  ///< builder_name() of the builder that made the hierarchy
     std::size_t num_triangles = 0;  ///< the triangles the BVH holds: the input's, less those skipped
     std::size_t num_skipped = 0;  ///< invalid triangles left out (BuildConfig::invalid = Skip)
     std::size_t num_split_references = 0;  ///< the builder's input: triangles plus pre-split pieces (§5)

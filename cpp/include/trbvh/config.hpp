@@ -24,8 +24,8 @@ enum class InvalidTriangles {
 /// Everything a build() takes besides the mesh; the defaults are the paper's (§6).
 struct BuildConfig {
     Builder builder = Builder::Trbvh;  ///< the paper's method, the default of Python's trbvh.build() too
-    InvalidTriangles invalid = InvalidTriangles::Raise;
-    SahParams sah{};
+    InvalidTriangles invalid = InvalidTriangles::Raise;  ///< what an index out of range or a non-finite corner does
+    SahParams sah{};          ///< Ci = 1.2, Ct = 1 of Eq. 1 and 2 (the leaf collapse and treelet DP's costs)
     int treelet_size = 7;     ///< n, leaves per treelet (§4), 3..8
     int rounds = 3;           ///< optimization rounds (§4.6)
     int gamma = 7;            ///< minimum subtree size of a treelet root in the first round (§4.6)
@@ -41,7 +41,7 @@ struct BuildConfig {
 
 /// The builder of a name: "lbvh", "trbvh", "sweep_sah" or "sbvh"; throws std::invalid_argument on any other.
 Builder parse_builder(const std::string& name);
-/// The name parse_builder() takes for `b`.
+/// The name parse_builder() takes for `b`; "?" for a value outside the enum.
 const char* builder_name(Builder b);
 
 /// "raise" or "skip"; throws std::invalid_argument on any other name.

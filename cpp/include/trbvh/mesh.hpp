@@ -10,15 +10,18 @@ namespace trbvh {
 
 /// A triangle mesh: `vertices` is V×3 float32, row-major; `faces` is F×3 indices into it, row-major.
 /// Indices are read as uint32; int32 meshes pass the same memory with `signed_faces` set, so that
-/// validation can report a negative index as such.
+/// validation can report a negative index as such. The arrays need to live only while build() runs: the
+/// Bvh it returns keeps its own copy of what it needs.
 struct MeshView {
-    const float* vertices = nullptr;
-    std::size_t num_vertices = 0;
-    const std::uint32_t* faces = nullptr;
-    std::size_t num_faces = 0;
-    bool signed_faces = false;
+    const float* vertices = nullptr;  ///< x, y, z of vertex v at vertices[3v..3v+2]; may be null if V = 0
+    std::size_t num_vertices = 0;     ///< V
+    const std::uint32_t* faces = nullptr;  ///< corners of triangle f at faces[3f..3f+2]; may be null if F = 0
+    std::size_t num_faces = 0;        ///< F, at most 2^30 - 2 (int32 node and reference ids)
+    bool signed_faces = false;        ///< the faces are int32: report indices >= 2^31 as negative
 
+    /// Vertex `v`, unchecked.
     Vec3 vertex(std::uint32_t v) const { return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]}; }
+    /// Corner `k` (0, 1, 2) of triangle `f`, unchecked.
     std::uint32_t index(std::size_t f, int k) const { return faces[3 * f + k]; }
 };
 

@@ -13,13 +13,13 @@ namespace trbvh {
 /// origin|direction rows). tmin/tmax are per ray with stride 1, or one value for all with stride 0; a null
 /// tmin means 0 and a null tmax +inf for every ray.
 struct RaysView {
-    const float* origins = nullptr;
-    const float* directions = nullptr;
-    std::size_t origin_stride = 3, direction_stride = 3;
-    std::size_t count = 0;
-    const float* tmin = nullptr;
-    const float* tmax = nullptr;
-    std::size_t tmin_stride = 0, tmax_stride = 0;
+    const float* origins = nullptr;     ///< may be null only if count = 0
+    const float* directions = nullptr;  ///< need not be normalized: t is in units of |direction|
+    std::size_t origin_stride = 3, direction_stride = 3;  ///< floats from one ray's start to the next's
+    std::size_t count = 0;              ///< N, the number of rays
+    const float* tmin = nullptr;        ///< null: 0 for every ray
+    const float* tmax = nullptr;        ///< null: +inf for every ray
+    std::size_t tmin_stride = 0, tmax_stride = 0;  ///< 1 for one value per ray, 0 for one value for all
 };
 
 /// Output arrays of `count` entries each. A miss gives t = +inf, prim = -1, u = v = 0.
@@ -34,7 +34,9 @@ struct HitsView {
 };
 
 /// Closest hit of each ray within [tmin, tmax] (watertight test of Woop et al. 2013). Rays with a NaN or
-/// infinite component, a zero direction or an empty interval miss. `threads` 0 = all available.
+/// infinite component, a zero direction or an empty interval miss, at about the cost of a bounds check
+/// (bench/bench_robustness.py). `threads` 0 = all available. Reads only `bvh` (its trace copy), never the
+/// mesh it was built from; several threads may trace one Bvh at once.
 /// Throws std::invalid_argument when origins, directions or an output array is null for a nonzero count,
 /// or threads < 0.
 void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int threads);

@@ -9,6 +9,7 @@
 
 namespace trbvh {
 
+/// Made by build() (never by hand); read by intersect() and occluded().
 struct TraceCopy {
     /// The internal nodes in pre-order, node 0 the root (core/traversal.hpp). A BVH whose root is a leaf
     /// gets one node holding that leaf and an empty box; an empty BVH gets none.

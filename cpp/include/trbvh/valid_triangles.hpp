@@ -11,8 +11,9 @@
 
 namespace trbvh {
 
+/// The result of valid_triangles(): which triangles of `input` build() keeps under InvalidTriangles::Skip.
 struct ValidTriangles {
-    MeshView input;
+    MeshView input;  ///< the mesh as given (a view: it must outlive this object)
     /// The valid rows of input.faces in input order; empty when every triangle is valid (no copy is made).
     std::vector<std::uint32_t> faces;
     /// The input index of each row of `faces`.
