@@ -6,7 +6,9 @@ diffuse inter-reflection rays averaged over several viewpoints (§6: cameras aro
 box of an interior; primary rays -> hit points -> cosine-weighted bounce rays, trbvh.rays.camera_diffuse_rays),
 the same rays for every builder. Embree (embreex) is measured on the same rays as a reference: its build is the
 scene's commit (TriangleMesh creation and the first run()), its trace embreex's run(), which is single-threaded,
-so our trace is measured with all threads and with one, and the per-thread comparison uses the latter.
+so our trace is measured with all threads and with one, and the per-thread comparison uses the latter. A scene's
+BVHs are all built first and then traced in rounds that take turns (trace_rates), so that a slow spell of a
+shared machine spreads over every builder instead of lowering one.
 
 On device="cuda", lbvh and trbvh build on the GPU (wall time of trbvh.build() from host arrays, the upload
 included) while SweepSAH and SBVH build on the CPU, as in the paper; every BVH is traced on the GPU (a CPU build
@@ -149,33 +151,40 @@ def timed_builds(fn, repeats: int, budget_s: float):
     return times, result
 
 
-def trace_rate(trace, rays: list, repeats: int) -> list[float]:
-    """Rays per second of trace(origins, directions) on each viewpoint's rays: the median of `repeats` runs
-    after a warm-up run on the first 1000 rays."""
-    rates = []
-    for origins, directions in rays:
-        trace(origins[:1000], directions[:1000])
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            trace(origins, directions)
-            times.append(time.perf_counter() - t0)
-        rates.append(len(origins) / statistics.median(times))
-    return rates
+def _timed(trace):
+    """A tracer that returns its wall time in seconds."""
+    def run(origins, directions) -> float:
+        t0 = time.perf_counter()
+        trace(origins, directions)
+        return time.perf_counter() - t0
+    return run
 
 
-def gpu_trace_rate(bvh, rays: list, repeats: int) -> list[float]:
-    """Rays per second on the GPU of each viewpoint's rays: the kernel's time (CUDA events, without the upload of
-    the rays and the copy of the hits), median of `repeats` launches after a warm-up launch."""
+def _gpu_timed(bvh):
+    """A tracer on the GPU that returns the kernel's time in seconds (CUDA events, without the upload of the rays
+    and the copy of the hits)."""
     from . import _cuda_trace  # the kernel's time is not part of the public Hits
 
-    rates = []
-    for origins, directions in rays:
-        _cuda_trace.intersect(bvh, origins, directions, 0.0, np.inf, False)
-        ms = statistics.median(_cuda_trace.intersect(bvh, origins, directions, 0.0, np.inf, False)[1]
-                               for _ in range(repeats))
-        rates.append(len(origins) / (ms / 1e3))
-    return rates
+    return lambda origins, directions: _cuda_trace.intersect(bvh, origins, directions, 0.0, np.inf, False)[1] / 1e3
+
+
+def trace_rates(tracers: dict, rays: list, repeats: int, progress=None) -> dict[str, list[float]]:
+    """Rays per second of each tracer (name -> trace(origins, directions) returning seconds) on each viewpoint's
+    rays: the median of `repeats` runs after a warm-up run on the first 1000 rays. The runs take turns (every
+    tracer once per viewpoint, then again), so that a slow spell of a shared machine spreads over all of them
+    rather than lowering one. progress: a callable told of each finished round, or None."""
+    for trace in tracers.values():
+        for origins, directions in rays:
+            trace(origins[:1000], directions[:1000])
+    times = {name: [[] for _ in rays] for name in tracers}
+    for _ in range(repeats):
+        for view, (origins, directions) in enumerate(rays):
+            for name, trace in tracers.items():
+                times[name][view].append(trace(origins, directions))
+        if progress:
+            progress()
+    return {name: [len(o) / statistics.median(t) for (o, _), t in zip(rays, per_view)]
+            for name, per_view in times.items()}
 
 
 def scene_rays(mesh, kind: str | None, settings: Settings, seed: int = 1):
@@ -194,28 +203,47 @@ def _build_config(mesh, config: Config, device: str, threads):
                          split_budget=config.split_budget, threads=threads)
 
 
-def measure_config(mesh, config: Config, rays: list, settings: Settings, *, single_thread: bool = True) -> dict:
-    """Build times, SAH, references and ray rates (all threads, and one thread when single_thread; on the GPU
-    when settings.device is "cuda") of one configuration on one scene."""
+def build_config(mesh, config: Config, settings: Settings) -> tuple[dict, object]:
+    """Build times (timed_builds), SAH and references of one configuration on one scene: (row, the BVH)."""
     device = settings.device if config.builder in GPU_BUILDERS else "cpu"
     times, bvh = timed_builds(_build_config(mesh, config, device, settings.threads), settings.repeats,
                               settings.build_budget_s)
-    sah = bvh.sah_cost()
     stats = bvh.stats
     row = {"config": config.key, "label": config.label, "builder": config.builder,
            "split_budget": config.split_budget, "build_device": device, "build_ms": statistics.median(times),
-           "build_ms_runs": times, "sah": sah, "references": stats["references"],
-           "split_references": stats["split_references"], "triangles": stats["triangles"]}
+           "build_ms_runs": times, "sah": bvh.sah_cost(), "references": stats["references"],
+           "split_references": stats["split_references"], "triangles": stats["triangles"],
+           "trace_device": settings.device}
+    return row, bvh
+
+
+def tracers(key: str, bvh, settings: Settings, single_thread: bool) -> dict:
+    """The timed ray queries of one BVH: (key, "all") with all threads, or on the GPU when settings.device is
+    "cuda", and (key, "one") with one thread on the CPU when single_thread."""
     if settings.device == "cuda":
-        rate = gpu_trace_rate(bvh, rays, settings.repeats)
-        row.update(trace_device="cuda", mrays_per_view=[r / 1e6 for r in rate], mrays=float(np.mean(rate)) / 1e6)
-        return row
-    rate = trace_rate(lambda o, d: bvh.intersect(o, d, threads=settings.threads), rays, settings.repeats)
-    row.update(mrays_per_view=[r / 1e6 for r in rate], mrays=float(np.mean(rate)) / 1e6)
+        return {(key, "all"): _gpu_timed(bvh)}
+    out = {(key, "all"): _timed(lambda o, d: bvh.intersect(o, d, threads=settings.threads))}
     if single_thread:
-        rate_1 = trace_rate(lambda o, d: bvh.intersect(o, d, threads=1), rays, settings.repeats)
-        row.update(mrays_1_thread_per_view=[r / 1e6 for r in rate_1], mrays_1_thread=float(np.mean(rate_1)) / 1e6)
+        out[key, "one"] = _timed(lambda o, d: bvh.intersect(o, d, threads=1))
+    return out
+
+
+def add_rates(row: dict, rates: dict, key: str) -> dict:
+    """Copies the rates of trace_rates() for `key` into its row as Mrays/s, per viewpoint and their mean."""
+    for which, field in (("all", "mrays"), ("one", "mrays_1_thread")):
+        if (key, which) in rates:
+            per_view = [r / 1e6 for r in rates[key, which]]
+            row[f"{field}_per_view"] = per_view
+            row[field] = float(np.mean(per_view))
     return row
+
+
+def measure_config(mesh, config: Config, rays: list, settings: Settings, *, single_thread: bool = True) -> dict:
+    """Build times, SAH, references and ray rates (all threads, and one thread when single_thread; on the GPU
+    when settings.device is "cuda") of one configuration on one scene."""
+    row, bvh = build_config(mesh, config, settings)
+    rates = trace_rates(tracers(config.key, bvh, settings, single_thread), rays, settings.repeats)
+    return add_rates(row, rates, config.key)
 
 
 def embree_available() -> bool:
@@ -235,10 +263,10 @@ def embreex_version() -> str:
         return "unknown"
 
 
-def measure_embree(mesh, rays: list, settings: Settings) -> dict:
+def build_embree(mesh, rays: list, settings: Settings) -> tuple[dict, object]:
     """Embree through embreex: build = TriangleMesh creation + the first run() (Embree commits the scene
-    lazily on the first query; that run traces one ray), trace = run(..., output=1) on the same rays, which
-    returns distances, triangles and barycentrics as our intersect() does."""
+    lazily on the first query; that run traces one ray). Returns (row, the committed scene), whose
+    run(..., output=1) returns distances, triangles and barycentrics as our intersect() does."""
     from embreex import mesh_construction, rtcore_scene
 
     one_o, one_d = rays[0][0][:1], rays[0][1][:1]
@@ -250,11 +278,9 @@ def measure_embree(mesh, rays: list, settings: Settings) -> dict:
         return scene
 
     times, scene = timed_builds(commit, settings.repeats, settings.build_budget_s)
-    rate = trace_rate(lambda o, d: scene.run(o, d, output=1), rays, settings.repeats)
-    return {"config": "embree", "label": "Embree (reference)", "builder": f"embreex {embreex_version()}",
-            "build_device": "cpu", "build_ms": statistics.median(times), "build_ms_runs": times,
-            "mrays_1_thread_per_view": [r / 1e6 for r in rate], "mrays_1_thread": float(np.mean(rate)) / 1e6,
-            "note": "embreex run() traces on one thread; its commit uses Embree's own threads"}
+    return ({"config": "embree", "label": "Embree (reference)", "builder": f"embreex {embreex_version()}",
+             "build_device": "cpu", "build_ms": statistics.median(times), "build_ms_runs": times,
+             "note": "embreex run() traces on one thread; its commit uses Embree's own threads"}, scene)
 
 
 def scene_crossover(rows: list[dict]) -> dict:
@@ -296,12 +322,13 @@ def run(scenes: list[str], settings: Settings, progress=None) -> dict:
         if path != "demo" and not os.path.isfile(path):
             raise FileNotFoundError(f"bench: no such file: {path}")
     embree = settings.embree and settings.device == "cpu" and embree_available()
-    steps_per_scene = 2 + len(settings.configs) + int(embree)
+    builds = len(settings.configs) + int(embree)
+    steps_per_scene = 1 + builds + settings.repeats
     task = progress.add_task("bench", total=len(specs) * steps_per_scene) if progress else None
 
-    def step(text: str, advance: int = 1):
+    def step(text: str | None = None, advance: int = 1):
         if progress:
-            progress.update(task, advance=advance, description=text)
+            progress.update(task, advance=advance, **({"description": text} if text else {}))
 
     results = {"machine": machine(), "date": datetime.date.today().isoformat(), "device": settings.device,
                "threads": settings.threads or os.cpu_count(),
@@ -314,22 +341,33 @@ def run(scenes: list[str], settings: Settings, progress=None) -> dict:
     for path, kind in specs:
         step(f"loading {path}", 0)
         name, mesh = load_scene(path, settings)
-        step(f"{name}: viewpoints and diffuse rays")
+        step(f"{name}: viewpoints and diffuse rays", 0)
         kind, cameras, rays = scene_rays(mesh, kind, settings)
+        step()
         scene = {"name": name, "path": path, "triangles": mesh.num_triangles, "kind": kind,
                  "viewpoints": [{"eye": c.eye, "target": c.target} for c in cameras],
                  "rays_per_view": [len(r[0]) for r in rays], "rows": []}
+        timed = {}
         for key in settings.configs:
-            step(f"{name}: {CONFIGS[key].label}", 0)
-            scene["rows"].append(measure_config(mesh, CONFIGS[key], rays, settings))
-            step(f"{name}: {CONFIGS[key].label} done")
+            step(f"{name}: building with {CONFIGS[key].label}", 0)
+            row, bvh = build_config(mesh, CONFIGS[key], settings)
+            scene["rows"].append(row)
+            timed.update(tracers(key, bvh, settings, single_thread=True))
+            step()
         if embree:
-            step(f"{name}: Embree", 0)
-            scene["embree"] = measure_embree(mesh, rays, settings)
-            step(f"{name}: Embree done")
+            step(f"{name}: building with Embree", 0)
+            scene["embree"], embree_scene = build_embree(mesh, rays, settings)
+            timed["embree", "one"] = _timed(lambda o, d, sc=embree_scene: sc.run(o, d, output=1))
+            step()
+        step(f"{name}: tracing {sum(len(o) for o, _ in rays):,} rays with each BVH, {settings.repeats} rounds", 0)
+        rates = trace_rates(timed, rays, settings.repeats, step)
+        for row in scene["rows"]:
+            add_rates(row, rates, row["config"])
+        if embree:
+            add_rates(scene["embree"], rates, "embree")
         scene["crossover"] = scene_crossover(scene["rows"])
         results["scenes"].append(scene)
-        step(f"{name} done")
+        del timed, rates
     return results
 
 

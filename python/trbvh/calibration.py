@@ -15,7 +15,8 @@ import os
 from pathlib import Path
 
 from . import _core
-from .benchmark import CONFIGS, Settings, check_settings, machine, measure_config, scene_rays
+from .benchmark import (CONFIGS, Settings, add_rates, build_config, check_settings, machine, scene_rays,
+                        trace_rates, tracers)
 from .demo import demo_scene
 
 SCHEMA = 1
@@ -99,29 +100,38 @@ def calibration_for(device: str = "cpu") -> dict:
 def calibrate(device: str = "cpu", *, triangles: int = CALIBRATION_TRIANGLES, rays: int = CALIBRATION_RAYS,
               threads: int | None = None, save: bool = True, progress=None) -> dict:
     """Measures every candidate configuration of builder="auto" on ``device`` (build time: median of 3 builds
-    after a warm-up; ray rate: diffuse rays from 2 viewpoints, as `trbvh bench`) on the demo scene of
-    ``triangles`` triangles, and caches the result (save=True) for later auto builds. On "cuda" the builds run and
-    the rays are traced on the GPU. Returns the calibration.
+    after a warm-up; ray rate: diffuse rays from 2 viewpoints, runs taking turns, as `trbvh bench`) on the demo
+    scene of ``triangles`` triangles, and caches the result (save=True) for later auto builds. On "cuda" the builds
+    run and the rays are traced on the GPU. Returns the calibration.
     progress: a rich.progress.Progress to report to, or None."""
     device = _device(device)
     keys = CANDIDATES[device]
     settings = Settings(device=device, configs=keys, rays=rays, repeats=3, build_budget_s=10.0, views=2,
                         threads=threads, embree=False)
     check_settings(settings)
-    task = progress.add_task("calibration", total=len(keys) + 1) if progress else None
+    task = progress.add_task("calibration", total=len(keys) + 1 + settings.repeats) if progress else None
+
+    def step(text: str | None = None, advance: int = 1):
+        if progress:
+            progress.update(task, advance=advance, **({"description": text} if text else {}))
+
+    step("calibration: demo scene and diffuse rays", 0)
     mesh = demo_scene(triangles)
     _, _, ray_sets = scene_rays(mesh, None, settings)
-    if progress:
-        progress.update(task, advance=1)
-    candidates = {}
+    step()
+    rows, timed = {}, {}
     for key in keys:
-        if progress:
-            progress.update(task, description=f"calibrating {CONFIGS[key].label}")
-        row = measure_config(mesh, CONFIGS[key], ray_sets, settings, single_thread=False)
+        step(f"calibration: building with {CONFIGS[key].label}", 0)
+        rows[key], bvh = build_config(mesh, CONFIGS[key], settings)
+        timed.update(tracers(key, bvh, settings, single_thread=False))
+        step()
+    step("calibration: tracing", 0)
+    rates = trace_rates(timed, ray_sets, settings.repeats, step)
+    candidates = {}
+    for key, row in rows.items():
+        add_rates(row, rates, key)
         candidates[key] = {"builder": CONFIGS[key].builder, "split_budget": CONFIGS[key].split_budget,
                            "build_s": row["build_ms"] / 1e3, "rays_per_s": row["mrays"] * 1e6, "sah": row["sah"]}
-        if progress:
-            progress.update(task, advance=1)
     data = {"schema": SCHEMA, "device": device, "version": library_version(), "machine": machine(),
             "threads": threads or os.cpu_count(), "created": datetime.datetime.now().isoformat(timespec="seconds"),
             "scene": "demo", "triangles": mesh.num_triangles, "rays": sum(len(o) for o, _ in ray_sets),
