@@ -128,3 +128,25 @@ def test_cli_render_refuses_bad_arguments(tmp_path, capsys, args, message):
 def test_cli_render_of_a_missing_file(tmp_path, capsys):
     assert main(["render", str(tmp_path / "missing.obj"), "-o", str(tmp_path / "x.png")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def open_box(missing: int | None):
+    """The six faces of the cube [-1, 1]³ as 12 triangles, less the face at +1 along axis `missing` (None: closed)."""
+    corners = np.array([[x, y, z] for z in (-1, 1) for y in (-1, 1) for x in (-1, 1)], dtype=np.float32)
+    faces = []
+    for axis in range(3):
+        for side in (0, 1):
+            if axis == missing and side == 1:
+                continue
+            quad = [i for i in range(8) if (i >> axis) & 1 == side]  # 4 corners, in bit order
+            a, b, c, d = quad
+            faces += [[a, b, d], [a, d, c]]
+    return trbvh.Mesh(corners, np.array(faces, dtype=np.int32))
+
+
+@pytest.mark.parametrize("missing, expected", [(2, (0.0, 0.0, 1.0)), (1, (0.0, 1.0, 0.0)), (None, None)])
+def test_sky_up_finds_the_opening_of_an_interior(missing, expected):
+    from trbvh.camera import sky_up
+
+    mesh = open_box(missing)
+    assert sky_up(trbvh.build(mesh.vertices, mesh.faces), mesh.vertices) == expected

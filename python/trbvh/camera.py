@@ -83,6 +83,24 @@ def guess_up(vertices: np.ndarray) -> tuple[float, float, float]:
     return AXES["z"] if extent[2] < 0.5 * min(extent[0], extent[1]) else AXES["y"]
 
 
+def sky_up(bvh, vertices: np.ndarray, *, points: int = 128, directions: int = 64, seed: int = 0):
+    """The up axis of an interior open to the sky (an atrium, a courtyard): rays from points inside the scene's
+    box escape mostly through the opening, so when their mean escaping direction lies along one world axis by at
+    least 0.5, pointing up that axis, that axis is returned; else None (closed, or open all around)."""
+    v = np.asarray(vertices, dtype=np.float64)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    rng = np.random.default_rng(seed)
+    origins = np.repeat(lo + (hi - lo) * rng.uniform(0.15, 0.85, size=(points, 3)), directions, axis=0)
+    d = rng.normal(size=(points * directions, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    escaped = ~bvh.intersect(origins, d).hit
+    if not escaped.any():
+        return None
+    mean = d[escaped].mean(axis=0)
+    axis = int(np.argmax(np.abs(mean)))
+    return tuple(float(c) for c in np.eye(3)[axis]) if mean[axis] >= 0.5 else None
+
+
 def frame_camera(vertices: np.ndarray, *, azimuth: float = 35.0, elevation: float = 25.0, up=None,
                  fov: float = 40.0) -> Camera:
     """A camera looking at the centre of the bounding box from ``azimuth`` degrees around the up axis and

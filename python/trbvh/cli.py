@@ -124,15 +124,18 @@ def cmd_calibrate(args) -> int:
 
 def _render_camera(args, mesh, bvh):
     """--viewpoint K: the benchmark's viewpoint K; else an interior is seen from its first viewpoint (from
-    outside, a closed building shows only its walls) and an object framed from --azimuth/--elevation."""
+    outside, a closed building shows only its walls) and an object framed from --azimuth/--elevation. The image's
+    up is --up, else an interior's opening to the sky (camera.sky_up), else camera.guess_up."""
     from . import rays as rays_module
-    from .camera import AXES, frame_camera
+    from .camera import AXES, Camera, frame_camera, sky_up
 
     up = AXES[args.up] if args.up else None
     if args.viewpoint is not None or (args.azimuth is None and args.elevation is None
                                       and rays_module.scene_kind(mesh, bvh=bvh) == "interior"):
         index = args.viewpoint or 0
-        return rays_module.viewpoints(mesh, max(index + 1, 3), bvh=bvh)[index]
+        camera = rays_module.viewpoints(mesh, max(index + 1, 3), bvh=bvh)[index]
+        up = up or sky_up(bvh, mesh.vertices)
+        return camera if up is None else Camera(camera.eye, camera.target, up, camera.fov)
     return frame_camera(mesh.vertices, azimuth=35.0 if args.azimuth is None else args.azimuth,
                         elevation=25.0 if args.elevation is None else args.elevation, up=up)
 
