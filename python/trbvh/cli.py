@@ -89,6 +89,10 @@ def cmd_bench(args) -> int:
         if getattr(args, name) is not None:
             base[name] = getattr(args, name)
     settings = Settings.quick(**base) if args.quick else Settings(**base)
+    try:
+        import matplotlib  # noqa: F401  (checked before the run, not after it)
+    except ImportError:
+        raise RuntimeError("bench: the Fig. 4 PNG needs matplotlib (pip install 'trbvh[bench]')") from None
     with _progress(console) as progress:
         results = run(args.scenes or ["demo"], settings, progress)
     paths = write_outputs(results, args.out, args.name)
