@@ -234,6 +234,31 @@ def case_far() -> list[list[str]]:
     return [["a scene 1e6 from the origin (float32 step 1/16)", over_configs(run)]]
 
 
+def case_scales() -> list[list[str]]:
+    """The power-of-two scales 2^k at which each configuration gives the unscaled tree exactly (bounds scaled), and
+    the leaves at the ends of the range scanned."""
+    vertices, faces = random_soup(5000, seed=28)
+    exponents = list(range(-80, 81, 4))
+    ranges, ends, ok = [], set(), True
+    for config in CONFIGS:
+        expected = trbvh.build(vertices, faces, **CONFIGS[config]).to_numpy()
+        same = []
+        for k in exponents:
+            bvh = trbvh.build(vertices * np.float32(2.0**k), faces, **CONFIGS[config])
+            got = bvh.to_numpy()
+            if all(np.array_equal(got[x], expected[x]) for x in ("children", "prim_start", "prim_count", "prim_ids")):
+                same.append(k)
+            if k in (exponents[0], exponents[-1]):
+                ends.add(bvh.stats["leaves"])
+        ok &= same == [k for k in exponents if min(same) <= k <= max(same)]
+        ranges.append(f"{config} 2^{min(same)}..2^{max(same)}")
+    text = (f"identical tree (bounds scaled exactly) for {'; '.join(ranges)} (about 1e-18 .. 5e15); at 2^±80 the "
+            f"costs Ct·A·N leave float32's range and Eq. 2 collapses the tree to {', '.join(map(str, sorted(ends)))} "
+            f"leaf (valid, but traced in O(N))")
+    return [["the scene scaled by 2^k, k = -80 .. 80 step 4 (5,000 triangles of extent ~20)",
+             text if ok else "**FAILED** (range not contiguous) " + text]]
+
+
 def case_layouts() -> list[list[str]]:
     vertices, faces = random_soup(1500, seed=17)
     wide = np.zeros((len(vertices), 7), np.float32)
@@ -354,7 +379,7 @@ def main() -> None:
     print(cost_text, flush=True)
     rows = []
     for case in (case_garbage_raise, case_garbage_skip, case_bad_rays, case_copies, case_equal_centroids, case_far,
-                 case_layouts, case_freed):
+                 case_scales, case_layouts, case_freed):
         rows += case()
         print(" | ".join(rows[-1]), flush=True)
     if args.no_big:

@@ -248,6 +248,20 @@ def test_a_scene_a_million_units_from_the_origin(config):
     assert disagreements(bvh.intersect(origins[:1000], directions[:1000]).t, t_ref, rel=1e-3).sum() <= 1
 
 
+@every_config
+@pytest.mark.parametrize("exponent", [-60, -20, 20, 50])
+def test_scaling_by_a_power_of_two_gives_the_same_tree(config, exponent):
+    """Scaling a scene by 2^k is exact in float32, and every decision (Morton codes over the scene's box, SAH
+    comparisons, the treelet DP) is a ratio of lengths or areas: the tree is the same, its bounds scaled exactly,
+    from about 1e-18 to 1e15 (beyond, areas times triangle counts leave float32's range)."""
+    vertices, faces = random_mesh(2000, seed=28)
+    expected = builds(vertices, faces, config).to_numpy()
+    got = builds(vertices * np.float32(2.0**exponent), faces, config).to_numpy()
+    for key in ("children", "prim_start", "prim_count", "prim_ids"):
+        assert np.array_equal(got[key], expected[key]), key
+    assert np.array_equal(got["bounds"], expected["bounds"] * np.float32(2.0**exponent))
+
+
 # --- more than 2^24 triangles ----------------------------------------------------------------------------------
 
 #: Cells per side of the grid of unit squares (two triangles each): 16,820,000 triangles, 50,460,000 vertices,
