@@ -95,8 +95,8 @@ __global__ void fill_nodes(const Aabb* box, const std::int32_t* left, const std:
     out[index[i]] = node;
 }
 
-template <class T>
-void upload(DeviceBuffer<T>& dst, const std::vector<T>& src, const char* what) {
+template <class T, class A>
+void upload(DeviceBuffer<T>& dst, const std::vector<T, A>& src, const char* what) {
     dst = DeviceBuffer<T>(src.size(), what);
     if (!src.empty())
         check(cudaMemcpyAsync(dst.data(), src.data(), dst.bytes(), cudaMemcpyHostToDevice, backend_stream()), what);

@@ -60,7 +60,7 @@ Bvh build(const MeshView& input, const BuildConfig& config) {
             break;
     }
     out.num_split_references = refs.size();  // SBVH's own references replace the triangles'
-    cpu::leaf_collapse(tree, refs, config.sah, out, threads);
+    cpu::leaf_collapse(tree, refs, out, threads);
     timer.lap("collapse");
     out.trace = cpu::make_trace_copy(out, mesh, threads);
     timer.lap("trace_copy");

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "trbvh/core/traversal.hpp"
+#include "trbvh/no_init_vector.hpp"
 
 namespace trbvh {
 
@@ -13,10 +14,10 @@ namespace trbvh {
 struct TraceCopy {
     /// The internal nodes in pre-order, node 0 the root (core/traversal.hpp). A BVH whose root is a leaf
     /// gets one node holding that leaf and an empty box; an empty BVH gets none.
-    std::vector<TraceNode> nodes;
+    NoInitVector<TraceNode> nodes;
     /// The corners of each reference's triangle, in the order of Bvh::prim_ids. A triangle of zero area
     /// is stored as the point of its first corner, which the watertight test never hits.
-    std::vector<Triangle> triangles;
+    NoInitVector<Triangle> triangles;
     /// Stack entries a traversal needs: the depth of the tree, at least 1.
     std::int32_t stack_size = 0;
 };

@@ -13,6 +13,7 @@ void BinaryTree::resize(std::int32_t m) {
     area.resize(nodes);
     count.resize(nodes);
     cost.resize(nodes);
+    final_size.resize(nodes);
     leaf_ref.resize(static_cast<std::size_t>(m));
     if (nodes > 0) parent[0] = -1;
 }

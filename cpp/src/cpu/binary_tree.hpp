@@ -3,13 +3,16 @@
 //
 // Node ids: internal nodes in [0, m-1) with the root at 0; leaf k at m-1+k, k in [0, m). For m = 1 the
 // root is the single leaf (id 0). Beside the topology each node carries its box, its half surface area
-// (kept in its own array, as §4.5 does for treelet formation), N(n) and C(n) of Eq. 2.
+// (kept in its own array, as §4.5 does for treelet formation), N(n) and C(n) of Eq. 2, and the size of its
+// subtree once the leaf collapse has turned every subtree where Eq. 2 picks the leaf case into one leaf: the
+// collapse's plan, kept up to date by the fit and the treelet rounds so that the collapse needs no pass of
+// its own to find it.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-#include "cpu/no_init_vector.hpp"
+#include "trbvh/no_init_vector.hpp"
 #include "trbvh/core/aabb.hpp"
 
 namespace trbvh::cpu {
@@ -33,6 +36,7 @@ struct BinaryTree {
     NoInitVector<Aabb> box;                ///< size 2m-1
     NoInitVector<float> area;              ///< half surface area of box, size 2m-1
     NoInitVector<std::int32_t> count;      ///< N(n): references in the subtree
+    NoInitVector<std::int32_t> final_size;  ///< nodes of the subtree after the leaf collapse (§3.1); 1 where Eq. 2 picks the leaf case
     NoInitVector<float> cost;              ///< C(n): Eq. 2
     NoInitVector<std::int32_t> leaf_ref;   ///< reference of leaf k, size m
 
@@ -42,7 +46,7 @@ struct BinaryTree {
     std::int32_t leaf_node(std::int32_t k) const { return num_internal() + k; }
 
     /// Sizes every array for m leaves. Only the root's parent (-1) is set: the builder links every node
-    /// and the fit (bottom_up_fit) sets every box, area, N and C.
+    /// and the fit (bottom_up_fit) sets every box, area, N, C and final size.
     void resize(std::int32_t m);
 };
 

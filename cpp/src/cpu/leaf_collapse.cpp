@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "cpu/bottom_up_traversal.hpp"
+#include "trbvh/no_init_vector.hpp"
 
 namespace trbvh::cpu {
 
@@ -11,13 +11,15 @@ namespace {
 /// Subtrees of at least this many final nodes are emitted by a task of their own.
 constexpr std::int32_t kTaskNodes = 16384;
 
+/// The plan is the tree's final sizes (BinaryTree::final_size): a node becomes a final leaf where its
+/// final size is 1 (an internal node kept as one has at least 3).
 struct CollapsePlan {
     const BinaryTree& tree;
-    std::vector<std::int32_t> leaf_prim;    ///< triangle of each intermediate leaf
-    std::vector<std::uint8_t> collapse;     ///< Eq. 2 picks the leaf case here
-    std::vector<std::int32_t> final_size;   ///< nodes of the final subtree rooted here
+    NoInitVector<std::int32_t> leaf_prim;   ///< triangle of each intermediate leaf
     std::vector<std::int32_t> gathered;     ///< references per final leaf, before repeats are merged
-    std::vector<std::int32_t> source;       ///< intermediate node of each final node
+    NoInitVector<std::int32_t> source;      ///< intermediate node of each final node
+
+    bool collapses(std::int32_t node) const { return tree.final_size[node] == 1; }
 };
 
 /// Writes the triangle ids of the references under `node`, left to right, to `out`, sorted and with
@@ -60,17 +62,17 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
         plan.source[it.index] = it.node;
         out.box[it.index] = tree.box[it.node];
         out.prim_start[it.index] = it.ref_offset;
-        if (plan.collapse[it.node]) {
+        if (plan.collapses(it.node)) {
             out.prim_count[it.index] = gather_leaf(tree, plan.leaf_prim.data(), it.node, &plan.gathered[it.ref_offset], walk);
             continue;
         }
         const std::int32_t l = tree.left[it.node], r = tree.right[it.node];
-        const Item children[2] = {{r, it.index + 1 + plan.final_size[l], it.ref_offset + tree.count[l]},
+        const Item children[2] = {{r, it.index + 1 + tree.final_size[l], it.ref_offset + tree.count[l]},
                                   {l, it.index + 1, it.ref_offset}};
         out.left[it.index] = children[1].index;
         out.right[it.index] = children[0].index;
         for (const Item& c : children) {
-            if (plan.final_size[c.node] >= kTaskNodes) {
+            if (tree.final_size[c.node] >= kTaskNodes) {
 #pragma omp task default(shared) firstprivate(c)
                 emit_subtree(plan, out, c.node, c.index, c.ref_offset);
             } else {
@@ -82,7 +84,7 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
 
 }  // namespace
 
-void leaf_collapse(const BinaryTree& tree, const References& refs, const SahParams& sah, Bvh& out, int threads) {
+void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int threads) {
     out.box.clear();
     out.left.clear();
     out.right.clear();
@@ -92,23 +94,12 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, const SahPara
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
 
-    // Final subtree sizes, bottom-up: a node where Eq. 2 picks the leaf case becomes one final node.
-    CollapsePlan plan{tree, {}, {}, {}, {}, {}};
+    CollapsePlan plan{tree, {}, {}, {}};
     plan.leaf_prim.resize(static_cast<std::size_t>(m));
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::int32_t k = 0; k < m; ++k) plan.leaf_prim[k] = refs.prim[tree.leaf_ref[k]];
-    plan.collapse.assign(static_cast<std::size_t>(tree.num_nodes()), 1);
-    plan.final_size.assign(static_cast<std::size_t>(tree.num_nodes()), 1);
-    bottom_up_traversal(
-        tree, threads, [](std::int32_t, std::int32_t) {},
-        [&](std::int32_t node) {
-            const std::int32_t l = tree.left[node], r = tree.right[node];
-            const bool leaf = prefers_leaf(sah, tree.area[node], tree.count[node], tree.cost[l], tree.cost[r]);
-            plan.collapse[node] = leaf;
-            plan.final_size[node] = leaf ? 1 : 1 + plan.final_size[l] + plan.final_size[r];
-        });
 
-    const std::int32_t num_final = plan.final_size[0];
+    const std::int32_t num_final = tree.final_size[0];
     out.box.resize(num_final);
     out.left.assign(num_final, -1);
     out.right.assign(num_final, -1);
@@ -124,7 +115,7 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, const SahPara
     // subtree follows it in pre-order, so subtracting the slots freed before a node moves its range.
     std::vector<std::int32_t> freed(static_cast<std::size_t>(num_final) + 1, 0);
     for (std::int32_t i = 0; i < num_final; ++i) {
-        const std::int32_t slots = plan.collapse[plan.source[i]] ? tree.count[plan.source[i]] : 0;
+        const std::int32_t slots = plan.collapses(plan.source[i]) ? tree.count[plan.source[i]] : 0;
         freed[i + 1] = freed[i] + (slots - out.prim_count[i]);
     }
     if (freed[num_final] == 0) {
@@ -135,7 +126,7 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, const SahPara
     for (std::int32_t i = 0; i < num_final; ++i) {
         const std::int32_t old_start = out.prim_start[i];
         out.prim_start[i] = old_start - freed[i];
-        if (plan.collapse[plan.source[i]])
+        if (plan.collapses(plan.source[i]))
             std::copy(plan.gathered.begin() + old_start, plan.gathered.begin() + old_start + out.prim_count[i],
                       out.prim_ids.begin() + out.prim_start[i]);
     }

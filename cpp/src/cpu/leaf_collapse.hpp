@@ -8,6 +8,6 @@
 
 namespace trbvh::cpu {
 
-void leaf_collapse(const BinaryTree& tree, const References& refs, const SahParams& sah, Bvh& out, int threads);
+void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int threads);
 
 }  // namespace trbvh::cpu

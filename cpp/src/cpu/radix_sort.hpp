@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "cpu/no_init_vector.hpp"
+#include "trbvh/no_init_vector.hpp"
 
 namespace trbvh::cpu {
 

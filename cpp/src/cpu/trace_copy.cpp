@@ -1,6 +1,7 @@
 #include "cpu/trace_copy.hpp"
 
 #include <algorithm>
+#include <vector>
 
 namespace trbvh::cpu {
 
@@ -51,12 +52,26 @@ TraceCopy make_trace_copy(const Bvh& bvh, const MeshView& mesh, int threads) {
         return out;
     }
 
-    // Internal nodes keep their pre-order; leaves become links in their parents.
-    std::vector<std::int32_t> index(static_cast<std::size_t>(num_nodes), -1);
-    std::int32_t num_internal = 0;
-    for (std::int64_t i = 0; i < num_nodes; ++i)
-        if (!bvh.is_leaf(static_cast<std::int32_t>(i))) index[i] = num_internal++;
-    out.nodes.resize(static_cast<std::size_t>(num_internal));
+    // Internal nodes keep their pre-order; leaves become links in their parents. index[i], node i's place
+    // among the internal nodes, by a count per fixed chunk of nodes and a prefix over the chunks.
+    NoInitVector<std::int32_t> index(static_cast<std::size_t>(num_nodes));
+    const int chunks = threads;
+    std::vector<std::int32_t> chunk_start(static_cast<std::size_t>(chunks) + 1, 0);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int c = 0; c < chunks; ++c) {
+        std::int32_t internal = 0;
+        for (std::int64_t i = num_nodes * c / chunks; i < num_nodes * (c + 1) / chunks; ++i)
+            internal += !bvh.is_leaf(static_cast<std::int32_t>(i));
+        chunk_start[c + 1] = internal;
+    }
+    for (int c = 0; c < chunks; ++c) chunk_start[c + 1] += chunk_start[c];
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int c = 0; c < chunks; ++c) {
+        std::int32_t next = chunk_start[c];
+        for (std::int64_t i = num_nodes * c / chunks; i < num_nodes * (c + 1) / chunks; ++i)
+            index[i] = bvh.is_leaf(static_cast<std::int32_t>(i)) ? -1 : next++;
+    }
+    out.nodes.resize(static_cast<std::size_t>(chunk_start[chunks]));
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::int64_t i = 0; i < num_nodes; ++i) {
         if (index[i] < 0) continue;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "cpu/bottom_up_fit.hpp"
 #include "cpu/parallel.hpp"
 #include "cpu/treelet_batch_dp.hpp"
 #include "trbvh/core/treelet.hpp"
@@ -22,6 +23,7 @@ TreeArrays tree_arrays(BinaryTree& tree) {
 /// One thread's treelet machinery, allocated once per round.
 struct TreeletWorker {
     TreeArrays tree;
+    std::int32_t* final_size;
     int n;
     SahParams sah;
     TreeletForm form;
@@ -49,6 +51,17 @@ struct TreeletWorker {
         }
     }
 
+    /// Final sizes (BinaryTree::final_size) of a treelet's internal nodes, children before parents: the
+    /// nodes were formed, and are rewritten, with every internal node in a later slot than its parent.
+    void refit_final_sizes(const TreeletNodes& nodes) {
+        for (int j = n - 2; j >= 0; --j) {
+            const std::int32_t v = nodes.internal[j];
+            const std::int32_t l = tree.left[v], r = tree.right[v];
+            const bool as_leaf = prefers_leaf(sah, tree.area[v], tree.count[v], tree.cost[l], tree.cost[r]);
+            final_size[v] = as_leaf ? 1 : 1 + final_size[l] + final_size[r];
+        }
+    }
+
     /// Formation runs step by step across the batch, so that the memory reads of different treelets,
     /// which do not depend on each other, overlap.
     void restructure_batch(const std::int32_t* roots, int k) {
@@ -65,11 +78,13 @@ struct TreeletWorker {
         optimize_treelet_batch(batch, n, sah);
         const std::uint32_t full = (1u << n) - 1u;
         for (int lane = 0; lane < k; ++lane) {
-            if (!(batch.cost[full][lane] < tree.cost[roots[lane]])) continue;  // §4.5: no improvement
-            const TreeletBatchLane dp{batch, lane, sah};
-            TreeletTopology topology;
-            reconstruct_treelet(dp, formation[lane].nodes, n, topology);
-            write_treelet(tree, formation[lane].nodes, leaf_box[lane], topology, dp, n);
+            if (batch.cost[full][lane] < tree.cost[roots[lane]]) {  // §4.5: no write-back without improvement
+                const TreeletBatchLane dp{batch, lane, sah};
+                TreeletTopology topology;
+                reconstruct_treelet(dp, formation[lane].nodes, n, topology);
+                write_treelet(tree, formation[lane].nodes, leaf_box[lane], topology, dp, n);
+            }
+            refit_final_sizes(formation[lane].nodes);
         }
     }
 };
@@ -95,6 +110,7 @@ void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
         {
             auto worker = std::make_unique<TreeletWorker>();
             worker->tree = nodes;
+            worker->final_size = tree.final_size.data();
             worker->n = config.treelet_size;
             worker->sah = config.sah;
             worker->form = form;
@@ -135,6 +151,9 @@ void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
         }
         gamma = std::min<std::int64_t>(gamma * config.gamma_growth, INT32_MAX);
     }
+    // The batched form keeps the final sizes as it goes; the other two rewrite treelets inside core code that
+    // does not report which nodes it relinked, so their final sizes are refitted over the whole tree.
+    if (form != TreeletForm::Batched) refit_final_sizes(tree, config.sah, threads);
 }
 
 }  // namespace trbvh::cpu

@@ -28,7 +28,7 @@ enum class TreeletForm {
 };
 
 /// Runs config.rounds rounds with treelets of config.treelet_size leaves. `tree` must be fitted (boxes,
-/// areas, N and C up to date, as bottom_up_fit leaves it) and stays so.
+/// areas, N, C and final sizes up to date, as bottom_up_fit leaves it) and stays so.
 void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads,
                        TreeletForm form = TreeletForm::Batched);
 

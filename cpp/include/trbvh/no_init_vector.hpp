@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace trbvh::cpu {
+namespace trbvh {
 
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {
@@ -36,4 +36,4 @@ struct DefaultInitAllocator : std::allocator<T> {
 template <class T>
 using NoInitVector = std::vector<T, DefaultInitAllocator<T>>;
 
-}  // namespace trbvh::cpu
+}  // namespace trbvh
