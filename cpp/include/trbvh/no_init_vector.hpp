@@ -1,9 +1,14 @@
-// A std::vector whose resize() default-initializes: elements of trivial types (ints, floats, Aabb) are left
-// unset instead of zero-filled. The build's large arrays are written in full by a parallel stage right after
-// they are sized, so a zero fill would be a wasted serial pass over memory, and the page faults of the
-// arrays' first touch would all land on one thread.
+// A std::vector for a build's large arrays:
+// - resize() default-initializes: elements of trivial types (ints, floats, Aabb) are left unset instead of
+//   zero-filled. The arrays are written in full by a parallel stage right after they are sized, so a zero
+//   fill would be a wasted serial pass over memory, and the page faults of the first touch would all land
+//   on one thread.
+// - Blocks of 4 MiB and more are mapped on their own, 2 MiB aligned, with transparent huge pages asked for
+//   (Linux madvise): a build touches a few hundred MiB of fresh memory, and with 4 KiB pages the kernel's
+//   page faults take about a tenth of an LBVH build's time.
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <new>
 #include <type_traits>
@@ -11,6 +16,11 @@
 #include <vector>
 
 namespace trbvh {
+
+/// The size from which blocks are mapped on their own (allocate_large_block / release_large_block).
+constexpr std::size_t kLargeBlockBytes = std::size_t{4} << 20;
+void* allocate_large_block(std::size_t bytes);
+void release_large_block(void* p, std::size_t bytes) noexcept;
 
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {
@@ -22,6 +32,17 @@ struct DefaultInitAllocator : std::allocator<T> {
     DefaultInitAllocator() = default;
     template <class U>
     DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+
+    T* allocate(std::size_t n) {
+        if (n * sizeof(T) >= kLargeBlockBytes) return static_cast<T*>(allocate_large_block(n * sizeof(T)));
+        return std::allocator<T>::allocate(n);
+    }
+    void deallocate(T* p, std::size_t n) noexcept {
+        if (n * sizeof(T) >= kLargeBlockBytes)
+            release_large_block(p, n * sizeof(T));
+        else
+            std::allocator<T>::deallocate(p, n);
+    }
 
     template <class U>
     void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
