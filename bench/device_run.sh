@@ -57,20 +57,20 @@ c = trbvh.build(m.vertices, m.faces).intersect(o, d)
 print('hit', float((h.prim >= 0).mean()), 'same prim', bool((h.prim.get() == c.prim).all()))
 " || exit 1
 # The GPU tests and the rest of the suite side by side (8 threads each), then the benchmarks alone.
-OMP_NUM_THREADS=8 timeout -k 5 $((BUDGET - SECONDS - 185 > 60 ? BUDGET - SECONDS - 185 : 60)) \
+OMP_NUM_THREADS=8 timeout -k 5 $((BUDGET - SECONDS - 145 > 60 ? BUDGET - SECONDS - 145 : 60)) \
     python3 -m pytest -q -p no:cacheprovider -rfE tests --ignore=tests/test_gpu_trace.py \
     --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py --ignore=tests/test_cuda_inputs.py \
     --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
 rest=$!
-OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 185)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
+OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 145)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
     tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py \
     tests/test_cuda_availability.py
 wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
 tail -3 "$OUT/tests_rest.log" | tee -a "$LOG"
-step 100 bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 2097152
+step 80 bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 2097152
 cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
-step 85 bench_cuda python3 bench/bench_cuda.py
+step 65 bench_cuda python3 bench/bench_cuda.py
 cp bench/out/cuda.md "$OUT/" 2>/dev/null
 step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
     .scenes/sibenik.obj .scenes/dragon.ply.gz
