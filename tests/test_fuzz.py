@@ -2,8 +2,8 @@
 (repeated corners, collinear corners), duplicate vertices and duplicate triangles are common, at scales from
 1e-15 to 1e15 and offsets up to a million times the scale; every builder always gives a valid BVH and the closest
 hits Embree gives on random rays. Where Embree's answer differs (its float32 arithmetic overflows at the largest
-scales, or a ray grazes an edge), the hit must be the exact one, found in rational arithmetic. Derandomized: the
-same examples on every run."""
+scales, or a ray grazes an edge), and on a few rays of every example, the hit must be the exact one, found in
+integer arithmetic. Derandomized: the same examples on every run."""
 
 from __future__ import annotations
 
@@ -25,6 +25,8 @@ CONFIGS = [
     dict(builder="sbvh"),
 ]
 RAYS = 64
+#: Rays of each example checked in exact arithmetic whatever Embree says.
+EXACT_RAYS = 8
 
 fuzz = settings(max_examples=75, derandomize=True, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -123,6 +125,7 @@ def test_random_small_meshes_give_a_valid_bvh_and_embrees_hits(config, mesh):
     scale = float(np.abs(vertices).max())
     with np.errstate(invalid="ignore"):
         differ = (hits.hit != np.isfinite(t_ref)) | (hits.hit & ~(np.abs(hits.t - t_ref) <= 1e-4 * t_ref + 1e-6 * scale))
+    differ[:EXACT_RAYS] = True  # a few rays are checked exactly even where both agree: both could be wrong
     for ray in np.flatnonzero(differ):
         assert_exact_answer(float(hits.t[ray]), origins[ray], directions[ray], vertices, faces, scale)
     assert np.array_equal(bvh.occluded(origins, directions), hits.hit)

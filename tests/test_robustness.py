@@ -253,13 +253,33 @@ def test_a_scene_a_million_units_from_the_origin(config):
 def test_scaling_by_a_power_of_two_gives_the_same_tree(config, exponent):
     """Scaling a scene by 2^k is exact in float32, and every decision (Morton codes over the scene's box, SAH
     comparisons, the treelet DP) is a ratio of lengths or areas: the tree is the same, its bounds scaled exactly,
-    from about 1e-18 to 1e15 (beyond, areas times triangle counts leave float32's range)."""
+    from about 1e-18 to 1e15 (beyond, areas times triangle counts leave float32's range; below, areas underflow)."""
     vertices, faces = random_mesh(2000, seed=28)
     expected = builds(vertices, faces, config).to_numpy()
     got = builds(vertices * np.float32(2.0**exponent), faces, config).to_numpy()
     for key in ("children", "prim_start", "prim_count", "prim_ids"):
         assert np.array_equal(got[key], expected[key]), key
     assert np.array_equal(got["bounds"], expected["bounds"] * np.float32(2.0**exponent))
+
+
+@every_config
+@pytest.mark.parametrize("exponent", [50, 70, 120])
+def test_a_scene_beyond_float32s_cost_range_keeps_a_tree_and_is_traced_right(config, exponent):
+    """At 2^50 (~1e15) a hit's plane distance n·p ~ |p|^3 leaves float32's range, at 2^62 the SAH costs Ct·A·N do,
+    at 2^70 the areas and edge functions: the build keeps a tree (costs saturate instead of tying at +inf and
+    collapsing into one leaf) and the triangle test falls back to double precision, so the hits equal a float64
+    brute force's."""
+    vertices, faces = random_mesh(1000, seed=31)
+    vertices = vertices * np.float32(2.0**exponent)
+    bvh = builds(vertices, faces, config)
+    assert_valid_bvh(bvh.to_numpy(), vertices, faces, allow_duplicates=splits(config))
+    assert bvh.stats["leaves"] > 100 and bvh.stats["depth"] < 40
+    origins, directions = box_rays(trbvh.Mesh(vertices, faces), 2000, seed=32)
+    hits = bvh.intersect(origins, directions)
+    t_ref, _ = brute_force_closest(vertices, faces, origins, directions)
+    assert np.isfinite(t_ref).mean() > 0.3
+    assert disagreements(hits.t, t_ref, rel=1e-3).sum() <= 1
+    assert np.array_equal(bvh.occluded(origins, directions), hits.hit)
 
 
 # --- more than 2^24 triangles ----------------------------------------------------------------------------------

@@ -114,6 +114,45 @@ TRBVH_HD bool slab_test(float ex, float ey, float ez, float lx, float ly, float 
     return enter <= leave;
 }
 
+/// The distance along the ray to the plane of corners p, q, w (given relative to the ray's origin in its axis
+/// order), n·p / n·dir with n = (q − p) × (w − p), in double precision: n·p grows as the cube of the corners'
+/// distance and leaves float32's range from about 7e12 on, where double holds it up to float32's largest values.
+TRBVH_HD double plane_distance_double(double px, double py, double pz, double qx, double qy, double qz, double wx,
+                                      double wy, double wz, const TraceRay& r) {
+    const double e1x = qx - px, e1y = qy - py, e1z = qz - pz;
+    const double e2x = wx - px, e2y = wy - py, e2z = wz - pz;
+    const double nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
+    const double along = (nx * r.dx + ny * r.dy) + nz * r.dz;
+    return ((nx * px + ny * py) + nz * pz) / along;
+}
+
+/// intersect_triangle() where its float32 edge functions are not finite (corners beyond ~1e19 from the ray's
+/// origin): the same test in double precision, where they stay finite. An edge shared by two triangles still
+/// gets edge functions of exactly opposite sign (the same products, subtracted in the opposite order).
+TRBVH_HD bool intersect_triangle_double(const Triangle& tri, const TraceRay& r, float tmax, float& t, float& u,
+                                        float& v) {
+    double c[3][3];
+    for (int j = 0; j < 3; ++j) {
+        c[j][0] = static_cast<double>(tri.corner[j][r.kx]) - r.ox;
+        c[j][1] = static_cast<double>(tri.corner[j][r.ky]) - r.oy;
+        c[j][2] = static_cast<double>(tri.corner[j][r.kz]) - r.oz;
+    }
+    const double ax = c[0][0] - r.sx * c[0][2], ay = c[0][1] - r.sy * c[0][2];
+    const double bx = c[1][0] - r.sx * c[1][2], by = c[1][1] - r.sy * c[1][2];
+    const double cx = c[2][0] - r.sx * c[2][2], cy = c[2][1] - r.sy * c[2][2];
+    const double eu = cx * by - cy * bx, ev = ax * cy - ay * cx, ew = bx * ay - by * ax;
+    if ((eu < 0.0 || ev < 0.0 || ew < 0.0) && (eu > 0.0 || ev > 0.0 || ew > 0.0)) return false;
+    const double det = eu + ev + ew;
+    if (det == 0.0) return false;
+    const double hit_t = plane_distance_double(c[0][0], c[0][1], c[0][2], c[1][0], c[1][1], c[1][2], c[2][0],
+                                               c[2][1], c[2][2], r);
+    if (!(hit_t >= r.tmin && hit_t <= tmax) || !is_finite(static_cast<float>(hit_t))) return false;
+    t = static_cast<float>(hit_t);
+    u = static_cast<float>(ev / det);
+    v = static_cast<float>(ew / det);
+    return true;
+}
+
 /// The watertight ray/triangle test (Woop et al. §3, Fig. 2). On a hit within [r.tmin, tmax] sets t and
 /// the barycentrics u, v of corners 1 and 2 (the hit point is (1 − u − v)·c0 + u·c1 + v·c2) and returns true.
 /// Both faces are hit. A triangle of zero area in ray space (det = 0) is never hit; the trace copy also
@@ -141,6 +180,7 @@ TRBVH_HD bool intersect_triangle(const Triangle& tri, const TraceRay& r, float t
         ev = static_cast<float>(static_cast<double>(ax) * cy - static_cast<double>(ay) * cx);
         ew = static_cast<float>(static_cast<double>(bx) * ay - static_cast<double>(by) * ax);
     }
+    if (!(is_finite(eu) && is_finite(ev) && is_finite(ew))) return intersect_triangle_double(tri, r, tmax, t, u, v);
     if ((eu < 0.0f || ev < 0.0f || ew < 0.0f) && (eu > 0.0f || ev > 0.0f || ew > 0.0f)) return false;
     const float det = eu + ev + ew;
     if (det == 0.0f) return false;
@@ -152,7 +192,9 @@ TRBVH_HD bool intersect_triangle(const Triangle& tri, const TraceRay& r, float t
     const float e2x = wx - px, e2y = wy - py, e2z = cz - az;
     const float nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
     const float along = (nx * r.dx + ny * r.dy) + nz * r.dz;
-    const float hit_t = ((nx * px + ny * py) + nz * az) / along;
+    float hit_t = ((nx * px + ny * py) + nz * az) / along;
+    if (!is_finite(hit_t))  // n·p or n·dir past float32's range: the same distance in double
+        hit_t = static_cast<float>(plane_distance_double(px, py, az, qx, qy, bz, wx, wy, cz, r));
     if (!(hit_t >= r.tmin && hit_t <= tmax) || !is_finite(hit_t)) return false;
     const float inv_det = 1.0f / det;
     t = hit_t;

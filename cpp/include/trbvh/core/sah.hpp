@@ -17,9 +17,16 @@ TRBVH_HD float collapsed_cost(const SahParams& p, float area, int count) {
     return (p.ct * area) * static_cast<float>(count);
 }
 
-/// Eq. 2, internal case: a node over two subtrees of costs c_left and c_right.
+/// The largest finite float: where an internal case's cost saturates.
+constexpr float kMaxSubtreeCost = 3.40282347e+38f;
+
+/// Eq. 2, internal case: a node over two subtrees of costs c_left and c_right. Saturated at the largest
+/// finite float, so that a scene whose costs leave float32's range (areas of an extent beyond ~1e16 times
+/// triangle counts) keeps its internal nodes: the leaf case then overflows to +inf and loses, where two
+/// infinities would tie and collapse the whole tree into one leaf. Below the saturation nothing changes.
 TRBVH_HD float internal_cost(const SahParams& p, float area, float c_left, float c_right) {
-    return (p.ci * area + c_left) + c_right;
+    const float cost = (p.ci * area + c_left) + c_right;
+    return cost < kMaxSubtreeCost ? cost : kMaxSubtreeCost;
 }
 
 /// Eq. 2: C(n) = min(internal case, leaf case). Ties go to the leaf (fewer nodes, same cost).
