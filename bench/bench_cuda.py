@@ -25,6 +25,7 @@ from common import load, table, write_report
 
 STAGES = ["validate", "references", "presplit", "morton", "sort", "hierarchy", "fit", "optimize", "collapse",
           "trace_copy"]
+TITLE = "CUDA backend: build time per stage and memory"
 CONFIGS = [("lbvh", dict(builder="lbvh")),
            ("trbvh", dict(builder="trbvh", treelet_size=7, rounds=3, gamma=7, gamma_growth=2)),
            ("trbvh β=0.3", dict(builder="trbvh", split_budget=0.3))]
@@ -63,11 +64,28 @@ def card_name() -> str:
     return name.decode() if isinstance(name, bytes) else str(name)
 
 
+def summary(args, summary_rows, stage_rows, round_rows) -> str:
+    return (f"GPU: **{card_name()}** ({trbvh.build_info().get('cuda_runtime_version')} runtime, "
+            f"sm_{trbvh.build_info().get('cuda_architectures')}). Median of {args.repeats} builds after "
+            f"{args.warmup} warm-ups; inputs already in device memory.\n\n"
+            + table(["scene", "triangles", "builder", "wall ms (min–max)", "events ms", "Mtris/s (wall)",
+                     "Mtris/s (events)", "peak MiB", "peak B/tri", "working B/tri", "SAH", "references"],
+                    summary_rows)
+            + "\n\nGPU ms per stage (CUDA events, median):\n\n"
+            + table(["scene", "builder"] + STAGES + ["events total"], stage_rows)
+            + ("\n\nThe optimization stage on dragon (GPU ms, median):\n\n"
+               + table(["treelet rounds", "optimize ms", "build wall ms", "SAH"], round_rows) if round_rows else "")
+            + "\n\nTargets (H100): TRBVH dragon ≤ 1.5 ms end to end; TRBVH ≥ 800 Mtris/s and LBVH ≥ 3000 Mtris/s at "
+              "≈10M triangles; working memory ≤ 112 B/triangle besides the sort's temporaries.")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--tiles", type=int, default=12)
+    parser.add_argument("--skip-experiments", action="store_true",
+                        help="leave out the treelet-round and occupancy experiments on dragon")
     args = parser.parse_args()
     if not trbvh.cuda_available():
         raise SystemExit("bench_cuda: no CUDA device (trbvh.cuda_available() is False)")
@@ -94,6 +112,9 @@ def main() -> None:
         cupy.get_default_memory_pool().free_all_blocks()
         trbvh._core.cuda_release_memory()
 
+    if args.skip_experiments:
+        write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, []))
+        return
     # Where the optimization's time goes on dragon: each round's share, and the top of the tree alone (a γ
     # that leaves only the few treelets near the root, which one warp after another processes in turn).
     dv, df = cupy.asarray(dragon.vertices), cupy.asarray(dragon.faces)
@@ -117,19 +138,7 @@ def main() -> None:
     del os.environ["TRBVH_EXPERIMENT_OCCUPANCY"]
     del dv, df
 
-    body = (f"GPU: **{card_name()}** ({trbvh.build_info().get('cuda_runtime_version')} runtime, "
-            f"sm_{trbvh.build_info().get('cuda_architectures')}). Median of {args.repeats} builds after "
-            f"{args.warmup} warm-ups; inputs already in device memory.\n\n"
-            + table(["scene", "triangles", "builder", "wall ms (min–max)", "events ms", "Mtris/s (wall)",
-                     "Mtris/s (events)", "peak MiB", "peak B/tri", "working B/tri", "SAH", "references"],
-                    summary_rows)
-            + "\n\nGPU ms per stage (CUDA events, median):\n\n"
-            + table(["scene", "builder"] + STAGES + ["events total"], stage_rows)
-            + "\n\nThe optimization stage on dragon (GPU ms, median):\n\n"
-            + table(["treelet rounds", "optimize ms", "build wall ms", "SAH"], round_rows)
-            + "\n\nTargets (H100): TRBVH dragon ≤ 1.5 ms end to end; TRBVH ≥ 800 Mtris/s and LBVH ≥ 3000 Mtris/s at "
-              "≈10M triangles; working memory ≤ 112 B/triangle besides the sort's temporaries.")
-    write_report("cuda", "CUDA backend: build time per stage and memory", body)
+    write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, round_rows))
 
 
 if __name__ == "__main__":

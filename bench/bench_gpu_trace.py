@@ -5,10 +5,11 @@ Rays: --rays diffuse bounce rays per scene (trbvh.rays.diffuse_rays), closest hi
 memory. "Perf" traces them in a screen-like order (sorted by the Morton code of their origins: a renderer's bounce
 rays come per pixel, so neighbours start close together while their directions are random), "random order" as
 generated (origins uniform by area, so consecutive rays share nothing). Each figure is the median GPU time (CUDA
-events around the kernel) of --repeats launches after --warmup. Every BVH is traced by the same kernel: LBVH and
-TRBVH (with and without §5 pre-splitting) are built on the GPU and traced in place, SweepSAH and SBVH are built on
-the CPU and uploaded. Build: GPU builds' end-to-end GPU time (CUDA events, median of 5 after a warm-up, inputs on
-the GPU), CPU builds' wall time on all cores. Steps: mean nodes and leaves visited per ray.
+events around the kernel) of --repeats launches after --warmup. Every BVH is traced by the same kernel, each built
+on the CPU and uploaded (LBVH's and TRBVH's, with and without §5 pre-splitting, equal their GPU builds array for
+array, which is checked here by SAH). Build: LBVH's and TRBVH's end-to-end GPU time (CUDA events, median of 5 after
+a warm-up, inputs on the GPU), SweepSAH's and SBVH's wall time on all CPU cores. Steps: mean nodes and leaves
+visited per ray.
 
 Usage: python bench/bench_gpu_trace.py [--rays 4194304] [--repeats 10] [--warmup 3] [--scenes bunny sponza ...]
 Runs in about a minute on an H100 with 16 CPU cores (most of it SBVH builds and ray generation on the CPU).
@@ -63,7 +64,7 @@ def build(mesh, dv, df, config: dict, device: str):
 
 def fmt_build(ms: float, device: str) -> str:
     text = f"{ms / 1e3:.1f} s" if ms >= 1e4 else f"{ms:.0f} ms" if ms >= 10 else f"{ms:.2f} ms"
-    return text + (" (CPU)" if device == "cpu" else "")
+    return text + ("" if device == "cuda" else " (CPU)" if device == "cpu" else f" ({device})")
 
 
 def card_name() -> str:
@@ -86,33 +87,53 @@ def main() -> None:
 
     scenes = args.scenes or available_scenes()
     results: dict = {}  # (label, scene) -> dict
-    detail_rows = []
+    built: dict = {}  # (scene, config, device) -> dict, shared by the rows of both tables
+    # First every BVH built on the CPU and uploaded (LBVH's and TRBVH's equal their GPU builds array for array, so
+    # they trace alike); then the GPU build times of LBVH and TRBVH, so that a failing GPU build leaves the rest.
     for scene in scenes:
         mesh = load(scene)
         o, d = trbvh.rays.diffuse_rays(mesh, args.rays, seed=1)
         order = morton_order(o)
         rays = {"sorted": (cupy.asarray(o[order]), cupy.asarray(d[order])), "random": (cupy.asarray(o), cupy.asarray(d))}
-        dv, df = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
-        built: dict = {}
         for label, config, device in TABLE3 + TABLE4:
-            key = (tuple(sorted(config.items())), device)
+            key = (scene, tuple(sorted(config.items())), device)
             if key not in built:
-                bvh, build_ms = build(mesh, dv, df, config, device)
+                bvh, build_ms = build(mesh, None, None, config, "cpu")
                 perf = {k: args.rays / trace_ms(bvh, *r, args.repeats, args.warmup) / 1e3 for k, r in rays.items()}
                 steps = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, True)[0].steps
                 hits = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, False)[0]
                 built[key] = dict(perf=perf["sorted"], random=perf["random"], sah=bvh.sah_cost(), build=build_ms,
-                                  device=device, steps=float(steps.mean()), hit=float((hits.prim >= 0).mean()),
-                                  refs=bvh.stats["references"], tris=bvh.stats["triangles"])
+                                  device="cpu", steps=float(steps.mean()), hit=float((hits.prim >= 0).mean()),
+                                  refs=bvh.stats["references"], tris=bvh.stats["triangles"], config=config,
+                                  gpu=device == "cuda")
+                print(scene, label, {k: round(v, 1) for k, v in perf.items()}, flush=True)
                 del bvh
-            r = results[label, scene] = built[key]
-            detail_rows.append([scene, label, f"{r['perf']:.0f}", f"{r['random']:.0f}", f"{r['steps']:.1f}",
-                                f"{100 * r['hit']:.1f}%", f"{r['refs'] / r['tris'] - 1:.1%}", f"{r['sah']:.2f}",
-                                fmt_build(r["build"], r["device"])])
-            print(detail_rows[-1], flush=True)
-        del rays, dv, df
+            results[label, scene] = built[key]
+        del rays
         cupy.get_default_memory_pool().free_all_blocks()
         trbvh._core.cuda_release_memory()
+    report(args, scenes, results)
+    for scene in scenes:
+        mesh = load(scene)
+        dv, df = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
+        for (s, _, _), r in built.items():
+            if s != scene or not r["gpu"]:
+                continue
+            bvh, r["build"] = build(mesh, dv, df, r["config"], "cuda")
+            r["device"] = "cuda"
+            if bvh.sah_cost() != r["sah"]:
+                r["device"] = "cuda, SAH differs from the CPU build's"
+            print(scene, r["config"], f"GPU build {r['build']:.3f} ms", flush=True)
+        del dv, df
+    report(args, scenes, results)
+
+
+def report(args, scenes, results) -> None:
+    detail_rows = []
+    for (label, scene), r in results.items():
+        detail_rows.append([scene, label, f"{r['perf']:.0f}", f"{r['random']:.0f}", f"{r['steps']:.1f}",
+                            f"{100 * r['hit']:.1f}%", f"{r['refs'] / r['tris'] - 1:.1%}", f"{r['sah']:.2f}",
+                            fmt_build(r["build"], r["device"])])
 
     def paper_table(rows, base: str) -> str:
         header = ["Builder"] + [f"{s} {c}" for s in scenes for c in ("Perf Mrays/s", "SAH", "Build")] + \

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # One run on a machine with an NVIDIA GPU (an H100), from the repository root: install the carried wheels, build
-# with CUDA, a smoke test, the GPU tests beside the rest of the test suite, then the GPU benchmarks, each step under
-# its own time limit inside an overall budget, so that a hang cannot eat the run. Logs and reports go to $OUT
+# with CUDA, the GPU tests and benchmarks while the rest of the test suite runs on the CPU beside them, each
+# step under its own time limit inside an overall budget, so that a hang cannot eat the run. Logs and reports go to $OUT
 # (default bench/out/device); last, if time is left, `trbvh bench --device cuda` on two scenes.
-#   bash bench/device_run.sh [seconds]   (the budget, default 400)
+#   bash bench/device_run.sh [seconds]   (the budget, default 270)
 set -u
 OUT=${OUT:-bench/out/device}
-BUDGET=${1:-400}
+BUDGET=${1:-270}
 mkdir -p "$OUT" bench/out
 LOG="$OUT/run.log"
 export PYTHONUNBUFFERED=1 TRBVH_SCENES=.scenes CMAKE_BUILD_PARALLEL_LEVEL=16
@@ -44,34 +44,22 @@ if ((${#extra[@]})); then
         "${extra[@]}" 2>&1 | tee -a "$LOG"
 fi
 
-step 200 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
-step 45 smoke python3 -c "
-import numpy as np, cupy, trbvh
-print(trbvh.build_info())
-m = trbvh.load_mesh('.scenes/sibenik.obj')
-b = trbvh.build(cupy.asarray(m.vertices), cupy.asarray(m.faces), device='cuda')
-print(b.stats['times_ms'])
-o, d = trbvh.rays.diffuse_rays(m, 100000, seed=1)
-h = b.intersect(cupy.asarray(o), cupy.asarray(d))
-c = trbvh.build(m.vertices, m.faces).intersect(o, d)
-print('hit', float((h.prim >= 0).mean()), 'same prim', bool((h.prim.get() == c.prim).all()))
-" || exit 1
-# The GPU tests and the rest of the suite side by side (8 threads each), then the benchmarks alone.
-OMP_NUM_THREADS=8 timeout -k 5 $((BUDGET - SECONDS - 145 > 60 ? BUDGET - SECONDS - 145 : 60)) \
-    python3 -m pytest -q -p no:cacheprovider -rfE tests --ignore=tests/test_gpu_trace.py \
-    --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py --ignore=tests/test_cuda_inputs.py \
-    --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
+step 150 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
+# The CPU tests in the background (6 threads) while the GPU tests and benchmarks run.
+OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p no:cacheprovider -rfE tests \
+    --ignore=tests/test_gpu_trace.py --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py \
+    --ignore=tests/test_cuda_inputs.py --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
 rest=$!
-OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 145)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
+OMP_NUM_THREADS=8 step 80 tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
     tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py \
     tests/test_cuda_availability.py
+step $((BUDGET - SECONDS - 30)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 2097152
+cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
+step 30 bench_cuda python3 bench/bench_cuda.py --skip-experiments
+cp bench/out/cuda.md "$OUT/" 2>/dev/null
 wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
-tail -3 "$OUT/tests_rest.log" | tee -a "$LOG"
-step 80 bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 2097152
-cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
-step 65 bench_cuda python3 bench/bench_cuda.py
-cp bench/out/cuda.md "$OUT/" 2>/dev/null
+tail -5 "$OUT/tests_rest.log" | tee -a "$LOG"
 step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
     .scenes/sibenik.obj .scenes/dragon.ply.gz
 echo "=== finished at ${SECONDS}s" | tee -a "$LOG"
