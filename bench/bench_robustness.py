@@ -11,7 +11,7 @@ Cases: each builder configuration (lbvh, trbvh, trbvh with split_budget 0.3, swe
 leaf whose box holds it); Embree (embreex) answers the same rays over the same triangles. tests/test_robustness.py and
 tests/test_fuzz.py hold the same cases as tests.
 Usage: python bench/bench_robustness.py [--repeats 7] [--rays 300000] [--scene sponza] [--no-big]
-Takes about 40 s on 2 cores (a third of it the 16.8M-triangle case, which needs about 5 GiB at peak).
+Takes about 1.5 minutes on 2 cores (the 16.8M-triangle case about 15 s of it, and about 5 GiB at peak).
 """
 
 from __future__ import annotations
@@ -239,7 +239,7 @@ def case_scales() -> list[list[str]]:
     the leaves at the ends of the range scanned."""
     vertices, faces = random_soup(5000, seed=28)
     exponents = list(range(-80, 81, 4))
-    ranges, ends, ok = [], set(), True
+    ranges, small, large, ok = [], set(), set(), True
     for config in CONFIGS:
         expected = trbvh.build(vertices, faces, **CONFIGS[config]).to_numpy()
         same = []
@@ -248,15 +248,40 @@ def case_scales() -> list[list[str]]:
             got = bvh.to_numpy()
             if all(np.array_equal(got[x], expected[x]) for x in ("children", "prim_start", "prim_count", "prim_ids")):
                 same.append(k)
-            if k in (exponents[0], exponents[-1]):
-                ends.add(bvh.stats["leaves"])
+            ok &= is_valid(bvh, vertices * np.float32(2.0**k), faces, config)
+            if k == exponents[0]:
+                small.add(bvh.stats["leaves"])
+            if k == exponents[-1]:
+                large.add(f"{bvh.stats['leaves']} leaves, depth {bvh.stats['depth']}")
         ok &= same == [k for k in exponents if min(same) <= k <= max(same)]
         ranges.append(f"{config} 2^{min(same)}..2^{max(same)}")
-    text = (f"identical tree (bounds scaled exactly) for {'; '.join(ranges)} (about 1e-18 .. 5e15); at 2^±80 the "
-            f"costs Ct·A·N leave float32's range and Eq. 2 collapses the tree to {', '.join(map(str, sorted(ends)))} "
-            f"leaf (valid, but traced in O(N))")
+    text = (f"valid BVH at every scale; the unscaled tree exactly (bounds scaled) for {'; '.join(ranges)}. At 2^80 "
+            f"the costs overflow float32 and saturate: {' / '.join(sorted(large))}. At 2^-80 the areas underflow to "
+            f"0 and Eq. 2 collapses the tree to {', '.join(map(str, sorted(small)))} leaf (traced in O(N))")
     return [["the scene scaled by 2^k, k = -80 .. 80 step 4 (5,000 triangles of extent ~20)",
-             text if ok else "**FAILED** (range not contiguous) " + text]]
+             text if ok else "**FAILED** " + text]]
+
+
+def case_huge_traced() -> list[list[str]]:
+    """Closest hits at large scales against a float64 brute force (tests/rays.py)."""
+    from rays import brute_force_closest
+
+    base_v, faces = random_soup(1000, seed=31)
+    exponents = (40, 50, 70, 120)
+    worst, hit_rates = {}, []
+    for k in exponents:
+        vertices = base_v * np.float32(2.0**k)
+        origins, directions = box_rays(vertices, 1000, seed=32)
+        t_ref, _ = brute_force_closest(vertices, faces, origins, directions)
+        hit_rates.append(float(np.isfinite(t_ref).mean()))
+        for config in CONFIGS:
+            hits = trbvh.build(vertices, faces, **CONFIGS[config]).intersect(origins, directions)
+            n = differing(hits.t, t_ref.astype(np.float32), 0.0)
+            worst[k] = max(worst.get(k, 0), n)
+    ok = max(worst.values()) <= 1 and min(hit_rates) > 0.3
+    text = "; ".join(f"2^{k} (~{2.0**k:.0e}): {worst[k]} of 1,000 rays differ" for k in exponents)
+    return [["closest hits at scales past float32's range for n·p (2^43 on) and the edge functions (2^64 on), "
+             "against a float64 brute force", ("" if ok else "**FAILED** ") + f"worst configuration: {text}"]]
 
 
 def case_layouts() -> list[list[str]]:
@@ -379,7 +404,7 @@ def main() -> None:
     print(cost_text, flush=True)
     rows = []
     for case in (case_garbage_raise, case_garbage_skip, case_bad_rays, case_copies, case_equal_centroids, case_far,
-                 case_scales, case_layouts, case_freed):
+                 case_scales, case_huge_traced, case_layouts, case_freed):
         rows += case()
         print(" | ".join(rows[-1]), flush=True)
     if args.no_big:
@@ -392,7 +417,7 @@ def main() -> None:
             "the distances differ by more than 1e-4 relative plus 1e-6 of the largest coordinate (float32 rounding "
             "of the scene). Garbage of all magnitudes (finite corners up to ±3e38) is only built and traced, not "
             "compared: Embree's float32 test overflows on such triangles (tests/test_robustness.py). A hypothesis "
-            "fuzz of build + intersect on small degenerate meshes against Embree, exact rational arithmetic deciding "
+            "fuzz of build + intersect on small degenerate meshes against Embree, exact integer arithmetic deciding "
             "where they differ, runs in tests/test_fuzz.py.\n\n"
             "### Rays that must miss: cost per ray\n\n" + cost_text)
     write_report("robustness", "Robustness: hostile inputs, after Embree's verify suite", body)
