@@ -1,6 +1,7 @@
 """Robustness, after Embree's verify suite: garbage geometry (random bit patterns read as float32, random indices),
-rays that must miss, many copies of one triangle, equal centroids, a scene far from the origin, more than 2^24
-triangles, odd input layouts, and a Bvh that outlives the caller's arrays; for every builder where it applies."""
+rays that must miss, many copies of one triangle, equal centroids, a scene far from the origin, scenes scaled by
+powers of two and past float32's range, more than 2^24 triangles, odd input layouts, and a Bvh that outlives the
+caller's arrays; for every builder where it applies."""
 
 from __future__ import annotations
 
