@@ -127,8 +127,9 @@ TRBVH_HD double plane_distance_double(double px, double py, double pz, double qx
 }
 
 /// intersect_triangle() where its float32 edge functions are not finite (corners beyond ~1e19 from the ray's
-/// origin): the same test in double precision, where they stay finite. An edge shared by two triangles still
-/// gets edge functions of exactly opposite sign (the same products, subtracted in the opposite order).
+/// origin) and the signs of the finite ones do not rule a hit out: the same test in double precision, where
+/// they stay finite. Two triangles that both come here still get exactly opposite edge functions on an edge
+/// they share (the same products, subtracted in the opposite order).
 TRBVH_HD bool intersect_triangle_double(const Triangle& tri, const TraceRay& r, float tmax, float& t, float& u,
                                         float& v) {
     double c[3][3];
@@ -180,10 +181,12 @@ TRBVH_HD bool intersect_triangle(const Triangle& tri, const TraceRay& r, float t
         ev = static_cast<float>(static_cast<double>(ax) * cy - static_cast<double>(ay) * cx);
         ew = static_cast<float>(static_cast<double>(bx) * ay - static_cast<double>(by) * ax);
     }
-    if (!(is_finite(eu) && is_finite(ev) && is_finite(ew))) return intersect_triangle_double(tri, r, tmax, t, u, v);
     if ((eu < 0.0f || ev < 0.0f || ew < 0.0f) && (eu > 0.0f || ev > 0.0f || ew > 0.0f)) return false;
     const float det = eu + ev + ew;
     if (det == 0.0f) return false;
+    // An edge function or their sum past float32's range (corners beyond ~1e19 from the origin): an infinity
+    // keeps its sign, so the misses above stand, but a NaN (∞ − ∞) passed as a zero; decide in double.
+    if (!is_finite(det)) return intersect_triangle_double(tri, r, tmax, t, u, v);
 
     // Hit distance from the triangle's plane, n·(c0 − o) / n·dir. Woop et al. interpolate the corners'
     // distances with the edge functions instead, which loses most digits on long slivers (the edge
