@@ -80,6 +80,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--scenes", nargs="*", default=None)
+    parser.add_argument("--check", type=int, default=100_000, help="rays checked against the CPU traversal")
     args = parser.parse_args()
     if not trbvh.cuda_available():
         raise SystemExit("bench_gpu_trace: no CUDA device (trbvh.cuda_available() is False)")
@@ -102,11 +103,18 @@ def main() -> None:
                 perf = {k: args.rays / trace_ms(bvh, *r, args.repeats, args.warmup) / 1e3 for k, r in rays.items()}
                 steps = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, True)[0].steps
                 hits = _cuda_trace.intersect(bvh, *rays["sorted"], 0.0, np.inf, False)[0]
+                # The GPU's answers against the CPU traversal's on the first rays of the random order.
+                k = min(args.check, args.rays)
+                cpu = bvh.intersect(o[:k], d[:k], device="cpu")
+                gpu = _cuda_trace.intersect(bvh, *(a[:k] for a in rays["random"]), 0.0, np.inf, False)[0]
+                hit = cpu.prim >= 0
+                t_err = np.abs(gpu.t.get()[hit] - cpu.t[hit]) / np.maximum(np.abs(cpu.t[hit]), 1e-30)
+                disagree = int((gpu.prim.get() != cpu.prim).sum() + (t_err > 1e-6).sum())
                 built[key] = dict(perf=perf["sorted"], random=perf["random"], sah=bvh.sah_cost(), build=build_ms,
                                   device="cpu", steps=float(steps.mean()), hit=float((hits.prim >= 0).mean()),
                                   refs=bvh.stats["references"], tris=bvh.stats["triangles"], config=config,
-                                  gpu=device == "cuda")
-                print(scene, label, {k: round(v, 1) for k, v in perf.items()}, flush=True)
+                                  gpu=device == "cuda", checked=k, disagree=disagree)
+                print(scene, label, {m: round(v, 1) for m, v in perf.items()}, f"disagree {disagree}/{k}", flush=True)
                 del bvh
             results[label, scene] = built[key]
         del rays
@@ -133,7 +141,7 @@ def report(args, scenes, results) -> None:
     for (label, scene), r in results.items():
         detail_rows.append([scene, label, f"{r['perf']:.0f}", f"{r['random']:.0f}", f"{r['steps']:.1f}",
                             f"{100 * r['hit']:.1f}%", f"{r['refs'] / r['tris'] - 1:.1%}", f"{r['sah']:.2f}",
-                            fmt_build(r["build"], r["device"])])
+                            fmt_build(r["build"], r["device"]), f"{r['disagree']}/{r['checked']:,}"])
 
     def paper_table(rows, base: str) -> str:
         header = ["Builder"] + [f"{s} {c}" for s in scenes for c in ("Perf Mrays/s", "SAH", "Build")] + \
@@ -153,13 +161,14 @@ def report(args, scenes, results) -> None:
     target = [s for s in ("sibenik", "sponza") if s in scenes]
     body = (f"GPU: **{card_name()}**. {args.rays:,} diffuse rays per scene (seed 1), closest hit; median of "
             f"{args.repeats} kernel launches (CUDA events) after {args.warmup}. Perf: rays in Morton order of their "
-            f"origins (screen-like); random order in the detail table. Build: GPU end to end (CUDA events) unless "
-            f"marked CPU (wall time, all cores).\n\n"
+            f"origins (screen-like); random order in the detail table, with the rays (of the first {args.check:,} "
+            f"in random order) whose triangle or t (beyond 1e-6 relative) differs from the CPU traversal's. Build: "
+            f"GPU end to end (CUDA events) unless marked CPU (wall time, all cores).\n\n"
             f"Without splitting (Table 3):\n\n{paper_table(TABLE3, 'SweepSAH')}\n\n"
             f"With splitting (Table 4):\n\n{paper_table(TABLE4, 'SBVH')}\n\n"
             f"Detail:\n\n"
             + table(["scene", "builder", "Mrays/s (Morton order)", "Mrays/s (random order)", "steps/ray", "rays hit",
-                     "splits", "SAH", "build"], detail_rows)
+                     "splits", "SAH", "build", "differ from CPU"], detail_rows)
             + f"\n\nTargets (H100): TRBVH ≥ 1500 Mrays/s on sibenik and sponza: "
             + ", ".join(f"{s} {results['TRBVH', s]['perf']:.0f}" for s in target)
             + f"; TRBVH ≥ 97% of SweepSAH's throughput averaged over the scenes: {100 * ratio:.1f}%.")

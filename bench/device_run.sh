@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # One run on a machine with an NVIDIA GPU (an H100), from the repository root: install the carried wheels, build
-# with CUDA, the GPU tests and benchmarks while the rest of the test suite runs on the CPU beside them, each
+# with CUDA, the GPU benchmarks and tests while the rest of the test suite runs on the CPU beside them, each
 # step under its own time limit inside an overall budget, so that a hang cannot eat the run. Logs and reports go to $OUT
 # (default bench/out/device); last, if time is left, `trbvh bench --device cuda` on two scenes.
-#   bash bench/device_run.sh [seconds]   (the budget, default 270)
+#   bash bench/device_run.sh [seconds]   (the budget, default 190)
 set -u
 OUT=${OUT:-bench/out/device}
-BUDGET=${1:-270}
+BUDGET=${1:-190}
 mkdir -p "$OUT" bench/out
 LOG="$OUT/run.log"
 export PYTHONUNBUFFERED=1 TRBVH_SCENES=.scenes CMAKE_BUILD_PARALLEL_LEVEL=16
@@ -45,17 +45,17 @@ if ((${#extra[@]})); then
 fi
 
 step 150 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
-# The CPU tests in the background (6 threads) while the GPU tests and benchmarks run.
+# The CPU tests in the background (6 threads) while the GPU benchmarks and tests run.
 OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p no:cacheprovider -rfE tests \
     --ignore=tests/test_gpu_trace.py --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py \
     --ignore=tests/test_cuda_inputs.py --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
 rest=$!
-OMP_NUM_THREADS=8 step 80 tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
+step 75 bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 1048576
+cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
+OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 25)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
     tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py \
     tests/test_cuda_availability.py
-step $((BUDGET - SECONDS - 30)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 2097152
-cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
-step 30 bench_cuda python3 bench/bench_cuda.py --skip-experiments
+step 25 bench_cuda python3 bench/bench_cuda.py --skip-experiments
 cp bench/out/cuda.md "$OUT/" 2>/dev/null
 wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
