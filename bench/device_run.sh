@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# One run on a machine with an NVIDIA GPU (an H100), from the repository root: install the carried wheels, build
-# with CUDA, the GPU benchmarks and tests while the rest of the test suite runs on the CPU beside them, each
-# step under its own time limit inside an overall budget, so that a hang cannot eat the run. Logs and reports go to $OUT
-# (default bench/out/device); last, if time is left, `trbvh bench --device cuda` on two scenes.
-#   bash bench/device_run.sh [seconds]   (the budget, default 190)
+# One run on a machine with an NVIDIA GPU (an H100), from the repository root: build with CUDA, then the GPU
+# benchmarks (bench_gpu_trace, bench_cuda) and the GPU tests while the rest of the test suite runs on the CPU
+# beside them, each step under its own time limit inside an overall budget, so that a hang cannot eat the run; last,
+# if time is left, `trbvh bench --device cuda` on two scenes. Expects the scenes in .scenes and, for test packages
+# the machine lacks, wheels in .whl/test (installed into /tmp/site, which PYTHONPATH must name). Logs and reports
+# go to $OUT (default bench/out/device).
+#   bash bench/device_run.sh [seconds]   (the budget, default 560; under 450 a shorter run: fewer rays, no
+#                                          bench_cuda experiments)
 set -u
 OUT=${OUT:-bench/out/device}
-BUDGET=${1:-190}
+BUDGET=${1:-560}
 mkdir -p "$OUT" bench/out
 LOG="$OUT/run.log"
 export PYTHONUNBUFFERED=1 TRBVH_SCENES=.scenes CMAKE_BUILD_PARALLEL_LEVEL=16
@@ -50,12 +53,17 @@ OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p
     --ignore=tests/test_gpu_trace.py --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py \
     --ignore=tests/test_cuda_inputs.py --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
 rest=$!
-step 75 bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 1048576
+if ((BUDGET >= 450)); then
+    rays=4194304 cuda_cap=120 cuda_args=()
+else
+    rays=1048576 cuda_cap=25 cuda_args=(--skip-experiments)
+fi
+step $((BUDGET * 3 / 10)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays $rays
 cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
-OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 25)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
+OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - cuda_cap)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
     tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py \
     tests/test_cuda_availability.py
-step 25 bench_cuda python3 bench/bench_cuda.py --skip-experiments
+step $cuda_cap bench_cuda python3 bench/bench_cuda.py "${cuda_args[@]}"
 cp bench/out/cuda.md "$OUT/" 2>/dev/null
 wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
