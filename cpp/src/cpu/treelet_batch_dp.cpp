@@ -79,13 +79,16 @@ TRBVH_INLINE void subset_areas(TreeletBatch& b, int n) {
 }
 
 /// The running minimum of `c` over the partitions of one chain: keeps the earlier of equal costs, as the
-/// one-thread form's strict comparison does. With Track, also the partition of the minimum.
+/// one-thread form's strict comparison does. With Track, also the partition of the minimum, which needs each
+/// cost saturated (saturated ties keep the earlier partition); without, the caller saturates the minimum
+/// once (sah.hpp: the same value).
 template <bool Track>
 TRBVH_INLINE void min_over_partitions(const float* area, const float* left, const float* right, const SahParams& sah,
                                       std::int32_t p, float* best, std::int32_t* best_p) {
 #pragma omp simd
     for (int l = 0; l < L; ++l) {
-        const float c = internal_cost(sah, area[l], left[l], right[l]);
+        const float c = Track ? internal_cost(sah, area[l], left[l], right[l])
+                              : unsaturated_internal_cost(sah, area[l], left[l], right[l]);
         if (Track) {
             const std::int32_t better = -static_cast<std::int32_t>(c < best[l]);
             best_p[l] = (best_p[l] & ~better) | (p & better);
@@ -123,7 +126,7 @@ TRBVH_INLINE void optimize_subset_batch(TreeletBatch& b, const SahParams& sah, s
     } while (q != 0);
 #pragma omp simd
     for (int l = 0; l < L; ++l) {
-        const float internal = best1[l] < best0[l] ? best1[l] : best0[l];
+        const float internal = saturated_cost(best1[l] < best0[l] ? best1[l] : best0[l]);
         const float leaf = collapsed_cost(sah, area[l], b.count[s][l]);
         b.internal[s][l] = internal;
         b.cost[s][l] = leaf <= internal ? leaf : internal;

@@ -20,13 +20,21 @@ TRBVH_HD float collapsed_cost(const SahParams& p, float area, int count) {
 /// The largest finite float: where an internal case's cost saturates.
 constexpr float kMaxSubtreeCost = 3.40282347e+38f;
 
+/// Eq. 2's internal case before the saturation below. The minimum of internal_cost over any set of nodes is
+/// saturated_cost of the minimum of these (min is exact), which lets a minimum saturate once at the end.
+TRBVH_HD float unsaturated_internal_cost(const SahParams& p, float area, float c_left, float c_right) {
+    return (p.ci * area + c_left) + c_right;
+}
+
+/// A cost capped at the largest finite float.
+TRBVH_HD float saturated_cost(float cost) { return cost < kMaxSubtreeCost ? cost : kMaxSubtreeCost; }
+
 /// Eq. 2, internal case: a node over two subtrees of costs c_left and c_right. Saturated at the largest
 /// finite float, so that a scene whose costs leave float32's range (areas of an extent beyond ~1e16 times
 /// triangle counts) keeps its internal nodes: the leaf case then overflows to +inf and loses, where two
 /// infinities would tie and collapse the whole tree into one leaf. Below the saturation nothing changes.
 TRBVH_HD float internal_cost(const SahParams& p, float area, float c_left, float c_right) {
-    const float cost = (p.ci * area + c_left) + c_right;
-    return cost < kMaxSubtreeCost ? cost : kMaxSubtreeCost;
+    return saturated_cost(unsaturated_internal_cost(p, area, c_left, c_right));
 }
 
 /// Eq. 2: C(n) = min(internal case, leaf case). Ties go to the leaf (fewer nodes, same cost).
