@@ -7,6 +7,8 @@ integer arithmetic. Derandomized: the same examples on every run."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -26,9 +28,9 @@ CONFIGS = [
 ]
 RAYS = 64
 #: Rays of each example checked in exact arithmetic whatever Embree says.
-EXACT_RAYS = 8
+EXACT_RAYS = 16
 
-fuzz = settings(max_examples=75, derandomize=True, deadline=None, database=None,
+fuzz = settings(max_examples=120, derandomize=True, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -82,31 +84,35 @@ def _cross(x, y):
 
 
 def _exact_plane_hits(origin, direction, vertices, faces):
-    """(t, smallest barycentric) of the ray with each non-degenerate triangle's plane, exactly (Cramer's rule in
-    integer arithmetic over the float32 inputs, one common scale cancelling out), rounded to floats."""
+    """(t, smallest barycentric, |cos| of the angle between ray and normal) of the ray with each non-degenerate
+    triangle's plane, exactly (Cramer's rule in integer arithmetic over the float32 inputs, one common scale
+    cancelling out), rounded to floats."""
     corners = _exact(vertices)[faces]
     o, d = _exact(origin), _exact(direction)
     e1, e2, s = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0], o - corners[:, 0]
     p, q = _cross(d[None], e2), _cross(s, e1)
     det = (p * e1).sum(axis=1)
     u_num, v_num, t_num = (s * p).sum(axis=1), (d[None] * q).sum(axis=1), (e2 * q).sum(axis=1)
-    return [(t_num[k] / det[k], min(u_num[k] / det[k], v_num[k] / det[k], (det[k] - u_num[k] - v_num[k]) / det[k]))
-            for k in range(len(faces)) if det[k] != 0]
+    n = _cross(e1, e2)
+    size = [float(math.isqrt(nn)) * float(math.isqrt(int((d * d).sum()))) for nn in (n * n).sum(axis=1)]
+    return [(t_num[k] / det[k], min(u_num[k] / det[k], v_num[k] / det[k], (det[k] - u_num[k] - v_num[k]) / det[k]),
+             abs(float(det[k])) / size[k]) for k in range(len(faces)) if det[k] != 0]
 
 
 def assert_exact_answer(t: float, origin, direction, vertices, faces, scale: float) -> None:
     """`t` (inf for a miss) is the exact closest hit, where grazed edges may count either way: it equals the distance
     of a hit at most EDGE outside its triangle with no hit more than EDGE inside nearer, or it is a miss and no ray
     passes more than EDGE inside a triangle."""
-    def tol(x):
-        return 1e-4 * abs(x) + 1e-6 * scale
-    hits = [(th, m) for th, m in _exact_plane_hits(origin, direction, vertices, faces) if th >= -tol(th) and m >= -EDGE]
-    firm = [th for th, m in hits if m >= EDGE and th >= tol(th)]
+    def tol(x, cos):  # float32 rounding of the scene, amplified where the ray grazes the plane
+        return (1e-4 * abs(x) + 1e-6 * scale) / max(cos, 1e-3)
+    hits = [(th, m, c) for th, m, c in _exact_plane_hits(origin, direction, vertices, faces)
+            if th >= -tol(th, c) and m >= -EDGE]
+    firm = [th + tol(th, c) for th, m, c in hits if m >= EDGE and th >= tol(th, c)]
     if not np.isfinite(t):
-        assert not firm, f"missed the exact hit at t = {min(firm)}"
+        assert not firm, f"missed an exact hit (t at most {min(firm)})"
         return
-    assert any(abs(t - th) <= tol(th) for th, _ in hits), f"t = {t} is no exact hit ({sorted(hits)})"
-    assert not firm or t <= min(firm) + tol(min(firm)), f"t = {t}, but the exact closest hit is at {min(firm)}"
+    assert any(abs(t - th) <= tol(th, c) for th, _, c in hits), f"t = {t} is no exact hit ({sorted(hits)})"
+    assert not firm or t <= min(firm), f"t = {t}, but the exact closest hit is at most at {min(firm)}"
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda c: "_".join(f"{v}" for v in c.values()))
@@ -114,13 +120,15 @@ def assert_exact_answer(t: float, origin, direction, vertices, faces, scale: flo
 @given(mesh=meshes())
 def test_random_small_meshes_give_a_valid_bvh_and_embrees_hits(config, mesh):
     vertices, faces, seed = mesh
-    bvh = trbvh.build(vertices, faces, **config)
+    # One thread: the meshes are tiny, and what is fuzzed is the geometry (thread counts give identical arrays,
+    # as tests/test_lbvh.py and others check); two threads' parallel regions only add their start-up time.
+    bvh = trbvh.build(vertices, faces, **config, threads=1)
     splits = config["builder"] == "sbvh" or "split_budget" in config
     assert_valid_bvh(bvh.to_numpy(), vertices, faces, allow_duplicates=splits)
     if len(faces) == 0:
         return
     origins, directions = fuzz_rays(vertices, seed)
-    hits = bvh.intersect(origins, directions)
+    hits = bvh.intersect(origins, directions, threads=1)
     t_ref, _ = EmbreeReference(vertices, faces).closest(origins, directions)
     scale = float(np.abs(vertices).max())
     with np.errstate(invalid="ignore"):
@@ -128,4 +136,4 @@ def test_random_small_meshes_give_a_valid_bvh_and_embrees_hits(config, mesh):
     differ[:EXACT_RAYS] = True  # a few rays are checked exactly even where both agree: both could be wrong
     for ray in np.flatnonzero(differ):
         assert_exact_answer(float(hits.t[ray]), origins[ray], directions[ray], vertices, faces, scale)
-    assert np.array_equal(bvh.occluded(origins, directions), hits.hit)
+    assert np.array_equal(bvh.occluded(origins, directions, threads=1), hits.hit)

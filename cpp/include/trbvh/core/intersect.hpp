@@ -116,7 +116,8 @@ TRBVH_HD bool slab_test(float ex, float ey, float ez, float lx, float ly, float 
 
 /// The distance along the ray to the plane of corners p, q, w (given relative to the ray's origin in its axis
 /// order), n·p / n·dir with n = (q − p) × (w − p), in double precision: n·p grows as the cube of the corners'
-/// distance and leaves float32's range from about 7e12 on, where double holds it up to float32's largest values.
+/// distance: it leaves float32's range from about 7e12 on and reaches its denormals within about 1e-13, where
+/// double holds it for every float32 input.
 TRBVH_HD double plane_distance_double(double px, double py, double pz, double qx, double qy, double qz, double wx,
                                       double wy, double wz, const TraceRay& r) {
     const double e1x = qx - px, e1y = qy - py, e1z = qz - pz;
@@ -195,8 +196,11 @@ TRBVH_HD bool intersect_triangle(const Triangle& tri, const TraceRay& r, float t
     const float e2x = wx - px, e2y = wy - py, e2z = cz - az;
     const float nx = e1y * e2z - e1z * e2y, ny = e1z * e2x - e1x * e2z, nz = e1x * e2y - e1y * e2x;
     const float along = (nx * r.dx + ny * r.dy) + nz * r.dz;
-    float hit_t = ((nx * px + ny * py) + nz * az) / along;
-    if (!is_finite(hit_t))  // n·p or n·dir past float32's range: the same distance in double
+    const float to_plane = (nx * px + ny * py) + nz * az;
+    float hit_t = to_plane / along;
+    // n·p or n·dir past float32's range (corners beyond ~7e12 from the origin), or among its denormals, where
+    // digits are lost (within ~1e-13): the same distance in double.
+    if (!(abs_hd(to_plane) >= FLT_MIN && abs_hd(along) >= FLT_MIN && is_finite(hit_t)))
         hit_t = static_cast<float>(plane_distance_double(px, py, az, qx, qy, bz, wx, wy, cz, r));
     if (!(hit_t >= r.tmin && hit_t <= tmax) || !is_finite(hit_t)) return false;
     const float inv_det = 1.0f / det;
