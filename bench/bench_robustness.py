@@ -263,11 +263,11 @@ def case_scales() -> list[list[str]]:
 
 
 def case_huge_traced() -> list[list[str]]:
-    """Closest hits at large scales against a float64 brute force (tests/rays.py)."""
+    """Closest hits at tiny and huge scales against a float64 brute force (tests/rays.py)."""
     from rays import brute_force_closest
 
     base_v, faces = random_soup(1000, seed=31)
-    exponents = (40, 50, 70, 120)
+    exponents = (-60, -50, 40, 50, 70, 120)
     worst, hit_rates = {}, []
     for k in exponents:
         vertices = base_v * np.float32(2.0**k)
@@ -280,8 +280,8 @@ def case_huge_traced() -> list[list[str]]:
             worst[k] = max(worst.get(k, 0), n)
     ok = max(worst.values()) <= 1 and min(hit_rates) > 0.3
     text = "; ".join(f"2^{k} (~{2.0**k:.0e}): {worst[k]} of 1,000 rays differ" for k in exponents)
-    return [["closest hits at scales past float32's range for n·p (2^43 on) and the edge functions (2^64 on), "
-             "against a float64 brute force", ("" if ok else "**FAILED** ") + f"worst configuration: {text}"]]
+    return [["closest hits at scales where n·p falls among float32's denormals (2^-43 and below) or past its range "
+             "(2^43 on), and the edge functions too (2^64 on), against a float64 brute force", ("" if ok else "**FAILED** ") + f"worst configuration: {text}"]]
 
 
 def case_layouts() -> list[list[str]]:

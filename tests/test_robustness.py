@@ -264,12 +264,12 @@ def test_scaling_by_a_power_of_two_gives_the_same_tree(config, exponent):
 
 
 @every_config
-@pytest.mark.parametrize("exponent", [50, 70, 120])
+@pytest.mark.parametrize("exponent", [-50, 50, 70, 120])
 def test_a_scene_beyond_float32s_cost_range_keeps_a_tree_and_is_traced_right(config, exponent):
-    """At 2^50 (~1e15) a hit's plane distance n·p ~ |p|^3 leaves float32's range, at 2^62 the SAH costs Ct·A·N do,
-    at 2^70 the areas and edge functions: the build keeps a tree (costs saturate instead of tying at +inf and
-    collapsing into one leaf) and the triangle test falls back to double precision, so the hits equal a float64
-    brute force's."""
+    """At 2^50 (~1e15) a hit's plane distance n·p ~ |p|^3 leaves float32's range (at 2^-50 it is among its
+    denormals), at 2^62 the SAH costs Ct·A·N do, at 2^70 the areas and edge functions: the build keeps a tree
+    (costs saturate instead of tying at +inf and collapsing into one leaf) and the triangle test falls back to
+    double precision, so the hits equal a float64 brute force's."""
     vertices, faces = random_mesh(1000, seed=31)
     vertices = vertices * np.float32(2.0**exponent)
     bvh = builds(vertices, faces, config)
