@@ -5,8 +5,7 @@
 //   on one thread.
 // - Blocks of 4 MiB and more are mapped on their own, 2 MiB aligned, with transparent huge pages asked for
 //   (Linux madvise): a build touches a few hundred MiB of fresh memory, and with 4 KiB pages the kernel's
-//   page faults take about a tenth of an LBVH build's time. Released blocks are kept (up to 512 MiB in
-//   all) for the next build to reuse at the same size, pages and all.
+//   page faults take about a tenth of an LBVH build's time.
 #pragma once
 
 #include <cstddef>
