@@ -208,7 +208,12 @@ def case_equal_centroids() -> list[list[str]]:
     corners -= corners.mean(axis=1, keepdims=True)
     vertices = (corners + 5.0).reshape(-1, 3).astype(np.float32)
     faces = np.arange(len(vertices), dtype=np.int32).reshape(-1, 3)
-    origins, directions = box_rays(vertices, 10_000, seed=13)
+    return [["20,000 triangles with one common centroid", agreement_with_embree(vertices, faces, seed=13)]]
+
+
+def agreement_with_embree(vertices, faces, seed: int) -> str:
+    """Every configuration's validity and closest hits of 10,000 box rays against Embree's, as a table cell."""
+    origins, directions = box_rays(vertices, 10_000, seed=seed)
     t_ref = embree_closest(vertices, faces, origins, directions)
 
     def run(config):
@@ -217,21 +222,12 @@ def case_equal_centroids() -> list[list[str]]:
         return is_valid(bvh, vertices, faces, config) and n <= 1, \
             f"valid BVH; {n} of {len(origins):,} rays differ from Embree"
 
-    return [["20,000 triangles with one common centroid", over_configs(run)]]
+    return over_configs(run)
 
 
 def case_far() -> list[list[str]]:
     vertices, faces = random_soup(3000, seed=14, offset=[1e6, -1e6, 1e6])
-    origins, directions = box_rays(vertices, 10_000, seed=15)
-    t_ref = embree_closest(vertices, faces, origins, directions)
-
-    def run(config):
-        bvh = trbvh.build(vertices, faces, **CONFIGS[config])
-        n = differing(bvh.intersect(origins, directions).t, t_ref, float(np.abs(vertices).max()))
-        return is_valid(bvh, vertices, faces, config) and n <= 1, \
-            f"valid BVH; {n} of {len(origins):,} rays differ from Embree"
-
-    return [["a scene 1e6 from the origin (float32 step 1/16)", over_configs(run)]]
+    return [["a scene 1e6 from the origin (float32 step 1/16)", agreement_with_embree(vertices, faces, seed=15)]]
 
 
 def case_scales() -> list[list[str]]:
