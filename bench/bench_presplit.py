@@ -1,12 +1,14 @@
 """Triangle pre-splitting (paper §5) in the shape of Table 4: split budgets β = 0, 0.1, 0.3, 0.5 on sponza, sibenik,
-dragon and the demo scene; references, SAH cost, ray throughput on diffuse rays and build time.
+dragon and the demo scene; references, SAH cost (and its two parts: internal nodes and triangle tests), ray
+throughput on diffuse rays and build time.
 
 The builder is trbvh when it exists (the paper's Table 4 measures its own builder), else lbvh. Build time is the
 median wall time of build() (everything from receiving the triangles to being ready to cast rays), ray throughput
 the median of closest-hit runs of --rays diffuse bounce rays (trbvh.rays.diffuse_rays, §6's workload), the same rays
 for every β of a scene; --repeats rounds after a warm-up round, the budgets taking turns in each round. Ratios are to
-β = 0 in the same run. Ray columns appear once Bvh.intersect exists.
-Usage: python bench/bench_presplit.py [--repeats 3] [--rays 500000] [--threads N] [--demo-triangles 1000000]
+β = 0 in the same round (medians of the rounds' ratios). Ray columns appear once Bvh.intersect exists. About 1.5
+minutes on 2 cores.
+Usage: python bench/bench_presplit.py [--repeats 5] [--rays 500000] [--threads N] [--demo-triangles 1000000]
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import inspect
 import statistics
 import time
 
+import numpy as np
 import trbvh
 from common import available_scenes, load, table, write_report
 
@@ -29,9 +32,21 @@ def timed_ms(fn) -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
+def sah_parts(bvh, ci: float = 1.2, ct: float = 1.0) -> tuple[float, float]:
+    """Eq. 1's two sums over the final tree: Ci·ΣA(internal)/A(root) and Ct·ΣA(leaf)·|leaf|/A(root) (the build's
+    default Ci and Ct). Splitting adds nodes (the first grows) to make leaf boxes tighter (the second falls)."""
+    arrays = bvh.to_numpy()
+    e = (arrays["bounds"][:, 1] - arrays["bounds"][:, 0]).astype(np.float64)
+    area = e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]
+    area = area / area[0] if area[0] > 0 else np.ones_like(area)
+    leaf = arrays["children"][:, 0] < 0
+    return ci * float(area[~leaf].sum()), ct * float((area[leaf] * arrays["prim_count"][leaf]).sum())
+
+
 def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]:
-    """Build time and ray throughput for each budget. The budgets take turns in every round, so that a change of
-    load on the machine hits all of them alike; medians over the rounds, after one warm-up round."""
+    """Build time and ray throughput for each budget. The budgets take turns in every round, their ray runs back to
+    back, so that a change of load on the machine hits all of them alike; medians over the rounds, after one warm-up
+    round, and each ratio to β = 0 the median of the ratios within a round (the speed of this machine drifts)."""
     def build(beta):
         return trbvh.build(mesh.vertices, mesh.faces, builder=builder, split_budget=beta, threads=threads)
 
@@ -39,28 +54,32 @@ def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]
     build_ms = {beta: [] for beta in BUDGETS}
     trace_s = {beta: [] for beta in BUDGETS}
     for round_ in range(repeats + 1):
-        for beta in BUDGETS:
-            ms = timed_ms(lambda: build(beta))
-            if rays is not None:
-                t = timed_ms(lambda: bvhs[beta].intersect(*rays, threads=threads)) / 1e3
-            if round_ > 0:
-                build_ms[beta].append(ms)
-                if rays is not None:
-                    trace_s[beta].append(t)
+        ms = {beta: timed_ms(lambda: build(beta)) for beta in BUDGETS}
+        t = ({beta: timed_ms(lambda: bvhs[beta].intersect(*rays, threads=threads)) / 1e3 for beta in BUDGETS}
+             if rays is not None else None)
+        if round_ > 0:
+            for beta in BUDGETS:
+                build_ms[beta].append(ms[beta])
+                if t is not None:
+                    trace_s[beta].append(t[beta])
     count_steps = rays is not None and "count_steps" in inspect.signature(trbvh.Bvh.intersect).parameters
+    base = BUDGETS[0]
     results = []
     for beta in BUDGETS:
         perf = len(rays[0]) / statistics.median(trace_s[beta]) / 1e6 if rays is not None else None
+        perf_ratio = (statistics.median(b / s for b, s in zip(trace_s[base], trace_s[beta]))
+                      if rays is not None else None)
         steps = (float(bvhs[beta].intersect(*rays, threads=threads, count_steps=True).steps.mean())
                  if count_steps else None)
         results.append({"beta": beta, "bvh": bvhs[beta], "build_ms": statistics.median(build_ms[beta]), "perf": perf,
-                        "steps": steps})
+                        "build_ratio": statistics.median(s / b for b, s in zip(build_ms[base], build_ms[beta])),
+                        "perf_ratio": perf_ratio, "steps": steps})
     return results
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--rays", type=int, default=500_000)
     parser.add_argument("--threads", type=int, default=None, help="CPU threads for builds and rays (default: all)")
     parser.add_argument("--demo-triangles", type=int, default=1_000_000)
@@ -83,18 +102,18 @@ def main() -> None:
             bvh, stats = r["bvh"], r["bvh"].stats
             row = [name, f"{r['beta']:.1f}",
                    f"{stats['split_references']:,} (+{stats['split_references'] / m - 1:.1%})",
-                   f"{stats['references']:,}", f"{bvh.sah_cost():.2f}"]
+                   f"{stats['references']:,}", f"{bvh.sah_cost():.2f}", "{:.2f} + {:.2f}".format(*sah_parts(bvh))]
             if trace:
-                row.append(f"{r['perf']:.2f} ({r['perf'] / base['perf']:.2f}x)")
+                row.append(f"{r['perf']:.2f} ({r['perf_ratio']:.2f}x)")
             if base["steps"] is not None:
                 row.append(f"{r['steps']:.1f} ({r['steps'] / base['steps']:.2f}x)")
-            row += [f"{r['build_ms']:.1f} ({r['build_ms'] / base['build_ms']:.2f}x)",
+            row += [f"{r['build_ms']:.1f} ({r['build_ratio']:.2f}x)",
                     f"{stats['times_ms'].get('presplit', 0.0):.1f}"]
             rows.append(row)
-            summary[(name, r["beta"])] = (r["build_ms"] / base["build_ms"],
-                                          r["perf"] / base["perf"] if trace else None)
+            summary[(name, r["beta"])] = (r["build_ratio"], r["perf_ratio"])
 
-    header = ["scene", "β", "references before collapse", "references after collapse", "SAH"]
+    header = ["scene", "β", "references before collapse", "references after collapse", "SAH",
+              "SAH internal + leaves"]
     if trace:
         header.append("Mrays/s (vs β=0)")
     if rows and len(rows[0]) > len(header) + 2:
@@ -108,12 +127,16 @@ def main() -> None:
             gain = f"ray throughput {perf_ratio - 1:+.1%} (target >= +10%), " if perf_ratio is not None else ""
             targets.append(f"- {name}, β = 0.3: {gain}build time {build_ratio:.2f}x (target <= 1.3x)")
     body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} rounds after a warm-up round, budgets taking turns"
+            + ", ratios to β = 0 the medians of the ratios within a round"
             + (f"; {args.rays:,} diffuse rays per scene" if trace else "; no ray queries in this build")
             + f"; demo scene of {args.demo_triangles:,} triangles. Steps per ray (where the ray queries count them) are "
             "the nodes a ray visits, leaves included: a measure of tree quality that load on the machine leaves alone. "
             "References before the collapse count the "
             "builder's input (triangles plus pieces; Eq. 2 counts these), after it the prim_ids of the final BVH "
-            "(repeats of a triangle within a leaf merged).\n\n" + table(header, rows)
+            "(repeats of a triangle within a leaf merged). SAH internal + leaves splits Eq. 1 into "
+            "Ci·ΣA(internal)/A(root) and Ct·ΣA(leaf)·|leaf|/A(root): splitting trades more nodes for tighter leaf "
+            "boxes, so the SAH can rise where rays still get faster (as in the paper's Table 4 for CONFERENCE and "
+            "SANMIGUEL).\n\n" + table(header, rows)
             + ("\n\nTargets (paper Table 4: about +14% on average at 30% splits):\n" + "\n".join(targets)
                if targets else ""))
     write_report("presplit", "Triangle pre-splitting (§5, Table 4)", body)
