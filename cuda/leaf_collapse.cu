@@ -1,4 +1,3 @@
-#include <cub/device/device_scan.cuh>
 #include <cub/device/device_segmented_sort.cuh>
 
 #include <cuda/atomic>
@@ -6,6 +5,7 @@
 #include "bottom_up_walk.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
+#include "device_scan.cuh"
 #include "launch.cuh"
 #include "leaf_collapse.cuh"
 #include "stream.hpp"
@@ -245,14 +245,7 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
         return;
     }
     DeviceBuffer<std::int32_t> freed_inclusive(num_final, "merged slot sums");
-    {
-        std::size_t bytes = 0;
-        check(cub::DeviceScan::InclusiveSum(nullptr, bytes, freed.data(), freed_inclusive.data(), num_final, s),
-              "cub::DeviceScan");
-        DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
-        check(cub::DeviceScan::InclusiveSum(temp.data(), bytes, freed.data(), freed_inclusive.data(), num_final, s),
-              "cub::DeviceScan");
-    }
+    inclusive_sum(freed.data(), freed_inclusive.data(), num_final);
     std::int32_t total_freed = 0;
     check(cudaMemcpyAsync(&total_freed, freed_inclusive.data() + (num_final - 1), sizeof(total_freed),
                           cudaMemcpyDeviceToHost, s),

@@ -1,11 +1,10 @@
-#include <cub/device/device_scan.cuh>
-
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
 #include "cuda_check.hpp"
+#include "device_scan.cuh"
 #include "launch.cuh"
 #include "morton_codes.cuh"
 #include "presplit.cuh"
@@ -320,14 +319,6 @@ T read_one(const T* device_value, const char* what) {
     check(cudaMemcpyAsync(&v, device_value, sizeof(T), cudaMemcpyDeviceToHost, backend_stream()), what);
     synchronize(what);
     return v;
-}
-
-template <class In, class Out>
-void exclusive_sum(const In* in, Out* out, std::int64_t n) {
-    std::size_t bytes = 0;
-    check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, in, out, n, backend_stream()), "cub::DeviceScan");
-    DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
-    check(cub::DeviceScan::ExclusiveSum(temp.data(), bytes, in, out, n, backend_stream()), "cub::DeviceScan");
 }
 
 unsigned pool_blocks() {

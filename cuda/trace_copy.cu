@@ -1,10 +1,10 @@
 // The trace copy on the GPU (trace_copy.cuh) and the upload of a CPU build's (device_trace.hpp).
-#include <cub/device/device_scan.cuh>
 
 #include <algorithm>
 #include <vector>
 
 #include "cuda_check.hpp"
+#include "device_scan.cuh"
 #include "device_trace.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
@@ -124,12 +124,7 @@ void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
     DeviceBuffer<std::int32_t> flag(n, "trace node flags"), index(n, "trace node slots"), parent(n, "node parents");
     internal_flags<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), n, flag.data());
     check_launch("internal_flags");
-    std::size_t temp_bytes = 0;
-    check(cub::DeviceScan::ExclusiveSum(nullptr, temp_bytes, flag.data(), index.data(), n, s),
-          "cub::DeviceScan::ExclusiveSum");
-    DeviceBuffer<unsigned char> temp(temp_bytes, "trace node scan temporaries");
-    check(cub::DeviceScan::ExclusiveSum(temp.data(), temp_bytes, flag.data(), index.data(), n, s),
-          "cub::DeviceScan::ExclusiveSum");
+    exclusive_sum(flag.data(), index.data(), n);
     link_parents<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), bvh.right.data(), n, parent.data());
     check_launch("link_parents");
     fill_nodes<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.box.data(), bvh.left.data(), bvh.right.data(),
