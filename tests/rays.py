@@ -89,3 +89,21 @@ def brute_force_closest(vertices, faces, origins, directions, tmin=0.0, tmax=np.
         best_prim[sl] = np.where(np.isfinite(t.min(axis=1)), t.argmin(axis=1), -1)
         best_t[sl] = t.min(axis=1)
     return best_t, best_prim
+
+
+def nested_triangle_chain(n: int = 200, large: int = 90):
+    """n triangles in the plane z = 0, shrinking geometrically, which make a chain of a tree deeper than a small
+    traversal stack; and rays: `large` from above onto the centres of the larger triangles (above 2^-54, where
+    float32 edge functions do not underflow), then 4 in the plane along -x that pass through every box of the
+    chain (deferring a child at each level) and hit nothing edge-on. Returns (vertices, faces, origins, directions)."""
+    scale = 2.0 ** (-0.6 * np.arange(n))
+    corners = np.zeros((n, 3, 3))
+    corners[:, 1], corners[:, 2] = [1, 0, 0], [0, 1, 0]
+    corners = corners * scale[:, None, None]
+    corners[:, :, 0] += 3 * scale[:, None]
+    vertices = corners.reshape(-1, 3).astype(np.float32)
+    faces = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
+    centers = vertices.reshape(n, 3, 3)[:large].mean(axis=1)
+    origins = np.concatenate([centers + np.float32([0, 0, 1]), np.float32([[10, 1e-30, 0]] * 4)])
+    directions = np.concatenate([np.tile(np.float32([0, 0, -1]), (large, 1)), np.float32([[-1, 0, 0]] * 4)])
+    return vertices, faces, origins, directions

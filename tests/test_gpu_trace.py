@@ -10,6 +10,7 @@ import pytest
 
 import trbvh
 from conftest import SCENE_FILES, load_scene, random_mesh
+from rays import nested_triangle_chain
 from trbvh.rays import diffuse_rays
 
 pytestmark = pytest.mark.skipif(not trbvh.cuda_available(),
@@ -178,20 +179,10 @@ def test_empty_batches_empty_trees_and_single_leaves():
 
 
 def test_a_tree_deeper_than_the_local_stack_is_traced():
-    """Nested triangles shrinking geometrically (as in test_trace_api) make a chain deeper than the 64 entries a
+    """Nested triangles (rays.nested_triangle_chain, as in test_trace_api) make a chain deeper than the 64 entries a
     thread keeps in local memory: the kernel then keeps its stacks in device memory."""
-    n = 200
-    scale = 2.0 ** (-0.6 * np.arange(n))
-    corners = np.zeros((n, 3, 3))
-    corners[:, 1], corners[:, 2] = [1, 0, 0], [0, 1, 0]
-    corners = corners * scale[:, None, None]
-    corners[:, :, 0] += 3 * scale[:, None]
-    vertices = corners.reshape(-1, 3).astype(np.float32)
-    faces = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
-    large = 90
-    centers = vertices.reshape(n, 3, 3)[:large].mean(axis=1)
-    o = np.concatenate([centers + np.float32([0, 0, 1]), np.float32([[10, 1e-30, 0]] * 4)])
-    d = np.concatenate([np.tile(np.float32([0, 0, -1]), (large, 1)), np.float32([[-1, 0, 0]] * 4)])
+    vertices, faces, o, d = nested_triangle_chain()
+    large = len(o) - 4
     deep = 0
     for kw in (dict(builder="trbvh"), dict(builder="sweep_sah"), dict(builder="trbvh", device="cuda")):
         bvh = trbvh.build(vertices, faces, **kw)

@@ -13,7 +13,7 @@ import pytest
 
 import trbvh
 from conftest import random_mesh
-from rays import box_rays, brute_force_closest, disagreements
+from rays import box_rays, brute_force_closest, disagreements, nested_triangle_chain
 
 
 @pytest.fixture(scope="module")
@@ -195,28 +195,16 @@ def test_the_bvh_keeps_its_own_copy_of_the_geometry(soup):
 
 
 def test_a_tree_deeper_than_a_small_stack_is_traced():
-    """Nested triangles in the plane z = 0, shrinking geometrically, make a chain of a tree. Rays from above hit
-    the larger ones; rays in the plane along -x pass through every box of the chain (deferring a child at each
-    level) and hit nothing edge-on."""
-    n = 200
-    scale = 2.0 ** (-0.6 * np.arange(n))
-    corners = np.zeros((n, 3, 3))
-    corners[:, 1], corners[:, 2] = [1, 0, 0], [0, 1, 0]
-    corners = corners * scale[:, None, None]
-    corners[:, :, 0] += 3 * scale[:, None]
-    vertices = corners.reshape(-1, 3).astype(np.float32)
-    faces = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
+    """A chain of nested triangles (rays.nested_triangle_chain): rays from above hit the larger ones; rays in the
+    plane pass through every box of the chain and hit nothing edge-on."""
+    vertices, faces, origins, directions = nested_triangle_chain()
     bvh = trbvh.build(vertices, faces, builder="trbvh")
     if bvh.stats["depth"] <= 64:
         pytest.skip(f"the builder made a tree of depth {bvh.stats['depth']} only")
-    large = 90  # corners above 2^-54: float32 edge functions of the smaller ones underflow
-    centers = vertices.reshape(n, 3, 3)[:large].mean(axis=1)
-    origins = np.concatenate([centers + np.float32([0, 0, 1]), np.float32([[10, 1e-30, 0]] * 4)])
-    directions = np.concatenate([np.tile(np.float32([0, 0, -1]), (large, 1)), np.float32([[-1, 0, 0]] * 4)])
     hits = bvh.intersect(origins, directions)
     t_ref, prim_ref = brute_force_closest(vertices, faces, origins, directions)
     assert np.array_equal(hits.prim, prim_ref) and disagreements(hits.t, t_ref).sum() == 0
-    assert hits.hit[:large].all()
+    assert hits.hit[:-4].all()
 
 
 def test_thread_counts_give_identical_hits(soup):
