@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import datetime
 import os
-import platform
 import statistics
 import time
 from pathlib import Path
 
 import trbvh
+from trbvh.benchmark import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES_DIR = Path(os.environ.get("TRBVH_SCENES", ROOT.parent / "shared" / "scenes"))
@@ -54,18 +54,6 @@ def median_stages(build, repeats: int = 5, warmup: int = 1) -> tuple[dict, trbvh
     stages = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
     stages["total"] = statistics.median(sum(r.values()) for r in runs)
     return stages, bvh
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores"
 
 
 def table(header: list[str], rows: list[list]) -> str:
