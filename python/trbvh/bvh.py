@@ -74,7 +74,8 @@ class Bvh:
         the CPU otherwise; "cuda" or "cpu" forces one (a Bvh built on the CPU, by any builder, is then uploaded once
         and kept on the GPU too). On the GPU, GPU rays (float32, contiguous rows) are read in place and the Hits
         are arrays of the same library on the GPU (PyTorch for PyTorch rays, else CuPy); numpy rays are uploaded
-        and their Hits copied back as numpy. The GPU gives the CPU's hits exactly; threads is then unused.
+        and their Hits copied back as numpy. The GPU kernel follows the CPU traversal's order and triangle test, so
+        that it gives the CPU's hits (tests/test_gpu_trace.py checks it on a GPU); threads is then unused.
         """
         if not isinstance(count_steps, (bool, np.bool_)):
             raise TypeError(f"count_steps: expected a bool, got {type(count_steps).__name__}")
