@@ -12,6 +12,7 @@ import argparse
 
 import trbvh
 from common import EMBREE_BINNED_SAH, available_scenes, load, median_stages, table, write_report
+from embree_builds import embree_build_ms
 
 LBVH_STAGES = ["references", "morton", "sort", "hierarchy", "fit"]
 PAPER_DRAGON = {"lbvh": 70.00, "trbvh": 60.41, "sweep": 56.74}  # Table 3
@@ -22,19 +23,35 @@ def timed(mesh, repeats: int, threads: int, **kwargs):
     return median_stages(lambda: trbvh.build(mesh.vertices, mesh.faces, threads=threads, **kwargs), repeats)
 
 
-def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict]:
-    rows, sah = [], {}
+def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict, dict]:
+    rows, sah, total = [], {}, {}
     for name, mesh in meshes.items():
         for builder in ("lbvh", "trbvh"):
             stages, bvh = timed(mesh, repeats, threads, builder=builder)
             sah[name, builder] = bvh.sah_cost()
+            total[name, builder] = stages["total"]
             lbvh_ms = sum(stages.get(s, 0.0) for s in LBVH_STAGES)
             rows.append([name, f"{mesh.num_triangles:,}", builder, f"{bvh.sah_cost():.2f}", f"{lbvh_ms:.1f}",
                          f"{stages.get('optimize', 0.0):.1f}", f"{stages['collapse']:.1f}",
                          f"{stages.get('trace_copy', 0.0):.1f}", f"{stages['total']:.1f}"])
     header = ["scene", "triangles", "builder", "SAH", "LBVH stages ms", "optimize ms", "collapse ms",
               "trace copy ms", "total ms"]
-    return table(header, rows), sah
+    return table(header, rows), sah, total
+
+
+def embree_table(meshes: dict, total: dict, repeats: int, threads: int) -> str:
+    """Our totals beside Embree's Morton and binned builds of the same mesh, timed in this run."""
+    rows = []
+    for name, mesh in meshes.items():
+        morton = embree_build_ms(mesh.vertices, mesh.faces, "morton", threads, repeats)
+        binned = embree_build_ms(mesh.vertices, mesh.faces, "binned", threads, repeats)
+        if morton is None or binned is None:
+            return "Embree is not installed (embreex): no reference build times."
+        lbvh, trbvh_ms = total[name, "lbvh"], total[name, "trbvh"]
+        rows.append([name, f"{lbvh:.1f}", f"{morton:.1f}", f"{lbvh / morton:.2f}", f"{trbvh_ms:.1f}", f"{binned:.1f}",
+                     f"{trbvh_ms / binned:.2f}"])
+    return table(["scene", "LBVH ms", "Embree Morton ms", "LBVH / Embree Morton", "TRBVH ms", "Embree binned ms",
+                  "TRBVH / Embree binned"], rows)
 
 
 def gap_table(meshes: dict, sah: dict) -> str:
@@ -83,7 +100,7 @@ def main() -> None:
     args = parser.parse_args()
 
     meshes = {name: load(name) for name in ["demo"] + available_scenes()}
-    stages, sah = stage_table(meshes, args.repeats, args.threads)
+    stages, sah, total = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
             "(LBVH stages: references, Morton codes, sort, hierarchy, fit). TRBVH = LBVH + 3 rounds of n = 7 "
             "treelets with γ = 7 doubled per round + Eq. 2 collapse. The trace copy (the ray-query layout) is "
@@ -92,6 +109,10 @@ def main() -> None:
         body += (f"\n\nPaper, Table 3, DRAGON: LBVH {PAPER_DRAGON['lbvh']}, TRBVH {PAPER_DRAGON['trbvh']} "
                  f"(ours {sah['dragon', 'trbvh']:.2f}, {100 * (sah['dragon', 'trbvh'] / PAPER_DRAGON['trbvh'] - 1):+.2f}%), "
                  f"SweepSAH {PAPER_DRAGON['sweep']}.")
+    body += (f"\n\n### Build time against Embree's builders\n\nEmbree 4 (the library embreex ships) at {args.threads} "
+             "threads, its Morton builder (build quality low) and its binned SAH builder (medium), timed in this run "
+             "(bench/embree_builds.py), median of the same number of builds after a warm-up.\n\n"
+             + embree_table(meshes, total, args.repeats, args.threads))
     body += "\n\n### SAH against a sweep SAH builder and Embree's binned builder\n\n" + gap_table(meshes, sah)
     for name in args.study.split(","):
         if name not in meshes:
