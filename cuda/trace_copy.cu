@@ -135,11 +135,12 @@ void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
 
 DeviceTrace upload_trace(const Bvh& bvh) {
     DeviceTrace out;
-    upload(out.nodes, bvh.trace.nodes, "uploading the trace nodes");
-    upload(out.triangles, bvh.trace.triangles, "uploading the trace triangles");
+    const TraceCopy& trace = bvh.trace();
+    upload(out.nodes, trace.nodes, "uploading the trace nodes");
+    upload(out.triangles, trace.triangles, "uploading the trace triangles");
     upload(out.own_prim_ids, bvh.prim_ids, "uploading prim_ids");
     out.prim_ids = out.own_prim_ids.data();
-    out.stack_size = std::max<std::int32_t>(1, bvh.trace.stack_size);
+    out.stack_size = std::max<std::int32_t>(1, trace.stack_size);
     synchronize("uploading a BVH");
     return out;
 }

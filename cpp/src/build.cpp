@@ -6,7 +6,7 @@
 #include "cpu/leaf_collapse.hpp"
 #include "cpu/parallel.hpp"
 #include "cpu/presplit.hpp"
-#include "cpu/trace_copy.hpp"
+#include "cpu/lazy_trace_copy.hpp"
 #include "cpu/treelet_optimization.hpp"
 #include "cpu/triangle_references.hpp"
 #include "reference/sbvh_builder.hpp"
@@ -62,13 +62,14 @@ Bvh build(const MeshView& input, const BuildConfig& config) {
     out.num_split_references = refs.size();  // SBVH's own references replace the triangles'
     cpu::leaf_collapse(tree, refs, out, threads);
     timer.lap("collapse");
-    out.trace = cpu::make_trace_copy(out, mesh, threads);
-    timer.lap("trace_copy");
     if (valid.num_skipped > 0) {
         const std::int64_t num_refs = static_cast<std::int64_t>(out.prim_ids.size());
 #pragma omp parallel for num_threads(threads) schedule(static)
         for (std::int64_t r = 0; r < num_refs; ++r) out.prim_ids[r] = valid.original_index(out.prim_ids[r]);
     }
+    // The trace copy is made on the first ray query (Bvh::trace), from the input mesh that prim_ids index.
+    out.lazy_trace = cpu::keep_mesh_for_trace(input, threads);
+    timer.lap("mesh_copy");
     return out;
 }
 

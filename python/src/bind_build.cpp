@@ -60,6 +60,7 @@ void bind_build(py::module_& m) {
         .def_property_readonly("depth", &Bvh::depth)
         .def_property_readonly("builder", [](const Bvh& b) { return b.builder; })
         .def_property_readonly("stage_ms", [](const Bvh& b) { return b.stage_ms; })
+        .def_property_readonly("trace_copy_ms", &Bvh::trace_copy_ms)
         .def("to_numpy", [](const Bvh& b) {
             py::dict d;
             d["bounds"] = bounds_array(b);

@@ -12,6 +12,10 @@ DEVICES = ("cpu", "cuda")
 INVALID_POLICIES = ("raise", "skip")
 
 
+def _made(ms: float) -> float | None:
+    return float(ms) if ms >= 0 else None
+
+
 class Bvh:
     """A BVH over a triangle mesh.
 
@@ -38,6 +42,10 @@ class Bvh:
 
         ``triangles`` counts those the BVH holds; ``skipped`` those left out as invalid (build(invalid="skip")).
 
+        ``times_ms`` holds the build's stages and ``total_ms`` their sum. A CPU build makes the trace copy (the
+        node and triangle layout ray queries read) on the first ray query instead: ``trace_copy_ms`` is the time
+        that took, None until then.
+
         ``references`` counts prim_ids (repeats of one triangle in a leaf merged); ``split_references`` counts
         the references the builder partitioned, triangles plus pre-split pieces (split_budget, paper §5).
         """
@@ -54,6 +62,7 @@ class Bvh:
             "depth": int(n.depth),
             "times_ms": times,
             "total_ms": float(sum(times.values())),
+            "trace_copy_ms": _made(getattr(n, "trace_copy_ms", -1.0)),
             **({"auto": self._auto} if self._auto is not None else {}),
         }
 

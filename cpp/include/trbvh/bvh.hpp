@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,8 @@
 #include "trbvh/trace_copy.hpp"
 
 namespace trbvh {
+
+struct LazyTraceCopy;  // cpu/lazy_trace_copy.hpp: the mesh copy kept by build() and the trace copy made from it
 
 /// The final BVH in the layout above, with what ray queries read (trace) and the build's statistics.
 /// A Bvh owns all its data (the caller's mesh may be freed after build()); a const Bvh may be traced from
@@ -38,8 +41,18 @@ struct Bvh {
     std::size_t num_triangles = 0;  ///< the triangles the BVH holds: the input's, less those skipped
     std::size_t num_skipped = 0;  ///< invalid triangles left out (BuildConfig::invalid = Skip)
     std::size_t num_split_references = 0;  ///< the builder's input: triangles plus pre-split pieces (§5)
-    std::map<std::string, double> stage_ms;  ///< wall time of each stage, in build order
-    TraceCopy trace;  ///< what ray queries read (trbvh/trace.hpp): node boxes and triangles, copied at build time
+    std::map<std::string, double> stage_ms;  ///< wall time of each build stage
+    /// Set by build(): a copy of the mesh, from which the first ray query makes the trace copy. Copies of a
+    /// Bvh share it, and with it the one trace copy made.
+    std::shared_ptr<LazyTraceCopy> lazy_trace;
+
+    /// What ray queries read (trbvh/trace.hpp): node boxes and triangles, made from this Bvh's arrays and
+    /// build()'s mesh copy on the first call (which then frees the mesh copy) and kept. Safe to call from
+    /// several threads at once; the arrays must not change before it has been called. Empty for a Bvh that
+    /// build() did not make.
+    const TraceCopy& trace() const;
+    /// Wall time in ms that making the trace copy took, or a negative value while it has not been made.
+    double trace_copy_ms() const;
 
     std::size_t num_nodes() const { return box.size(); }
     bool is_leaf(std::int32_t node) const { return left[node] < 0; }

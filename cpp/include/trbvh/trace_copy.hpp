@@ -1,5 +1,5 @@
-// The trace copy of a BVH: what ray queries read, made at build time from the final BVH and the mesh, so
-// that a Bvh stays valid after the caller's arrays are freed.
+// The trace copy of a BVH: what ray queries read, made on the first query (Bvh::trace) from the final BVH
+// and the copy of the mesh that build() keeps, so that a Bvh stays valid after the caller's arrays are freed.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 
 namespace trbvh {
 
-/// Made by build() (never by hand); read by intersect() and occluded().
+/// Made by Bvh::trace() (never by hand); read by intersect() and occluded().
 struct TraceCopy {
     /// The internal nodes in pre-order, node 0 the root (core/traversal.hpp). A BVH whose root is a leaf
     /// gets one node holding that leaf and an empty box; an empty BVH gets none.

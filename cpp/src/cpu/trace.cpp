@@ -57,13 +57,14 @@ void trace_all(const Bvh& bvh, const RaysView& rays, int threads, const Finish& 
         if constexpr (CountSteps) steps[i] = 0;
         miss(i);
     };
-    if (bvh.trace.nodes.empty()) {
+    const TraceCopy& trace = bvh.trace();
+    if (trace.nodes.empty()) {
         for (std::int64_t i = 0; i < n; ++i) untraced(static_cast<std::size_t>(i));
         return;
     }
-    const TraceNode* nodes = bvh.trace.nodes.data();
-    const Triangle* triangles = bvh.trace.triangles.data();
-    const std::size_t stack_size = static_cast<std::size_t>(bvh.trace.stack_size);
+    const TraceNode* nodes = trace.nodes.data();
+    const Triangle* triangles = trace.triangles.data();
+    const std::size_t stack_size = static_cast<std::size_t>(trace.stack_size);
     const std::int64_t num_chunks = (n + kRaysPerChunk - 1) / kRaysPerChunk;
 #pragma omp parallel num_threads(cpu::resolve_threads(threads))
     {

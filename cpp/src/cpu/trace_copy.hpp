@@ -1,4 +1,4 @@
-// Makes the trace copy (trbvh/trace_copy.hpp) of a final BVH: the last stage of every build.
+// Makes the trace copy (trbvh/trace_copy.hpp) of a final BVH, on its first ray query (Bvh::trace).
 #pragma once
 
 #include "trbvh/bvh.hpp"
