@@ -1,4 +1,7 @@
-// Stage 2: a parallel, stable LSD radix sort of 64-bit keys with 32-bit values.
+// Stage 2: a parallel, stable radix sort of 64-bit keys with 32-bit values: one MSD pass over the top 12
+// varying bits scatters the keys into up to 4096 buckets, then each bucket, most of them small enough for
+// the cache, is sorted on its own by LSD passes of 8 bits (those where its keys differ) or by insertion.
+// Two passes over the whole array instead of one per 12 bits (5 for 60-bit Morton codes).
 //
 // Hand-written because no library serves here: the C++ standard library has no radix sort and its
 // parallel algorithms need TBB with libstdc++; CUB (which the CUDA backend uses) runs only on the GPU.
@@ -12,9 +15,8 @@
 
 namespace trbvh::cpu {
 
-/// Sorts keys ascending, permuting values alongside, over the low `key_bits` bits. Equal keys keep
-/// their input order. Digits of up to 12 bits, as few passes as key_bits allows; a pass whose digit is
-/// the same in every key is skipped.
+/// Sorts keys ascending, permuting values alongside, over the low `key_bits` bits (the bits above go along
+/// with their keys but are not compared). Equal keys keep their input order.
 void radix_sort_pairs(NoInitVector<std::uint64_t>& keys, NoInitVector<std::int32_t>& values, int key_bits,
                       int threads);
 
