@@ -35,7 +35,8 @@ def subtree_sizes(arrays):
 
 
 def best_object_split_cost(lo, hi, ids):
-    """Least A(L)·N(L) + A(R)·N(R) over every axis and every cut of the order by (centroid, triangle id)."""
+    """Least A(L)·N(L) + A(R)·N(R) over every split plane: every axis and every cut of the order by (centroid,
+    triangle id) between two distinct centroids. Infinite when all centroids are equal on every axis."""
     n = ids.size
     best = np.inf
     for axis in range(3):
@@ -45,8 +46,16 @@ def best_object_split_cost(lo, hi, ids):
         left = half_area(np.minimum.accumulate(plo), np.maximum.accumulate(phi))[:-1]
         right = half_area(np.minimum.accumulate(plo[::-1])[::-1], np.maximum.accumulate(phi[::-1])[::-1])[1:]
         k = np.arange(1, n)
-        best = min(best, float(np.min(left * k + right * (n - k))))
+        plane = centroid2[order][1:] != centroid2[order][:-1]
+        if plane.any():
+            best = min(best, float(np.min((left * k + right * (n - k))[plane])))
     return best
+
+
+def separated_by_a_plane(lo, hi, left_ids, right_ids):
+    """Whether on some axis every centroid of the left child lies below every centroid of the right child."""
+    c = lo + hi
+    return bool(np.any(c[left_ids].max(axis=0) < c[right_ids].min(axis=0)))
 
 
 def split_cost(lo, hi, left_ids, right_ids):
@@ -54,9 +63,14 @@ def split_cost(lo, hi, left_ids, right_ids):
             + half_area(lo[right_ids].min(axis=0), hi[right_ids].max(axis=0)) * right_ids.size)
 
 
+@pytest.mark.parametrize("grid", [None, 0.25])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_sweep_sah_takes_the_least_sah_object_split_at_every_node(seed):
-    v, f = random_mesh(120, seed=seed)
+def test_sweep_sah_takes_the_least_sah_split_plane_at_every_node(seed, grid):
+    """Against a brute force over all split planes. On a coarse grid (grid = 0.25) many centroids are equal, as in
+    architectural scenes: no node parts equal centroids unless it has no plane at all, and then it is halved."""
+    v, f = random_mesh(120, seed=seed, spread=3.0)
+    if grid is not None:
+        v = np.round(v / grid) * grid
     a = trbvh.build(v, f, builder="sweep_sah", **NO_COLLAPSE).to_numpy()
     assert np.all(a["prim_count"][a["children"][:, 0] < 0] == 1), "the collapse kept every node"
     lo, hi = triangle_boxes(v, f)
@@ -67,6 +81,10 @@ def test_sweep_sah_takes_the_least_sah_object_split_at_every_node(seed):
         right_ids = prims[start[right]:start[right] + size[right]]
         ids = np.sort(np.concatenate([left_ids, right_ids]))
         best = best_object_split_cost(lo[ids], hi[ids], ids)
+        if np.isinf(best):
+            assert left_ids.size == ids.size // 2, f"node {node}: a pile of equal centroids is halved"
+            continue
+        assert separated_by_a_plane(lo, hi, left_ids, right_ids), f"node {node} parts equal centroids"
         assert split_cost(lo, hi, left_ids, right_ids) <= best * (1 + 1e-6), f"node {node} of {ids.size} references"
 
 
@@ -101,6 +119,21 @@ def test_pile_of_identical_triangles_becomes_one_leaf(builder):
     bvh = trbvh.build(v, f, builder=builder)
     assert_valid_bvh(bvh.to_numpy(), v, f)
     assert bvh.stats["nodes"] == 1
+
+
+def test_sweep_sah_halves_a_node_without_split_planes():
+    """64 nested triangles whose boxes share one centroid have no plane between them: each node is halved (in id
+    order), a tree of depth 6."""
+    scale = np.arange(1, 65, dtype=np.float32)[:, None, None]
+    v = (scale * np.array([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], dtype=np.float32)).reshape(-1, 3)
+    f = np.arange(v.shape[0], dtype=np.int32).reshape(-1, 3)
+    a = trbvh.build(v, f, builder="sweep_sah", **NO_COLLAPSE).to_numpy()
+    children = a["children"]
+    depth = np.zeros(children.shape[0], dtype=np.int64)
+    for i in range(children.shape[0]):  # pre-order: parents before children
+        if children[i, 0] >= 0:
+            depth[children[i]] = depth[i] + 1
+    assert np.all(depth[children[:, 0] < 0] == 6)
 
 
 def long_triangles(num, seed):

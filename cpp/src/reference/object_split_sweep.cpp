@@ -31,6 +31,7 @@ SweepOrders sorted_by_centroid(const std::vector<SweepItem>& items, int threads)
 ObjectSplit find_object_split(const std::array<const SweepItem*, 3>& orders, std::int32_t n, float* scratch) {
     ObjectSplit best;
     best.cost = -1;
+    double middle_cost = 0;  // the cut of orders[0] at n/2, taken when the node has no plane
     for (int axis = 0; axis < 3; ++axis) {
         const SweepItem* items = orders[axis];
         // Suffix sweep: scratch[i] = A(items[i..n)).
@@ -39,24 +40,39 @@ ObjectSplit find_object_split(const std::array<const SweepItem*, 3>& orders, std
             right.grow(items[i].box);
             scratch[i] = right.half_area();
         }
-        // Prefix sweep: the split before items[i] costs A(items[0..i))·i + A(items[i..n))·(n-i).
+        // Prefix sweep: the plane before items[i], where the centroid changes, costs
+        // A(items[0..i))·i + A(items[i..n))·(n-i).
         Aabb left = Aabb::empty();
         double axis_cost = -1;
         std::int32_t axis_position = 1;
+        std::uint32_t previous_key = centroid_key(items[0].box, axis);
         for (std::int32_t i = 1; i < n; ++i) {
             left.grow(items[i - 1].box);
+            const std::uint32_t key = centroid_key(items[i].box, axis);
+            const bool plane = key != previous_key;
+            previous_key = key;
+            if (!plane && !(axis == 0 && i == n / 2)) continue;
             const double cost = static_cast<double>(left.half_area()) * i + static_cast<double>(scratch[i]) * (n - i);
+            if (!plane) {
+                middle_cost = cost;
+                continue;
+            }
             if (axis_cost < 0 || cost < axis_cost ||
                 (cost == axis_cost && std::abs(2 * i - n) < std::abs(2 * axis_position - n))) {
                 axis_cost = cost;
                 axis_position = i;
             }
         }
-        if (best.cost < 0 || axis_cost < best.cost) {
+        if (axis_cost >= 0 && (best.cost < 0 || axis_cost < best.cost)) {
             best.axis = axis;
             best.position = axis_position;
             best.cost = axis_cost;
         }
+    }
+    if (best.cost < 0) {
+        best.axis = 0;
+        best.position = n / 2;
+        best.cost = middle_cost;
     }
     return best;
 }

@@ -1,7 +1,9 @@
 // The full SAH sweep over object partitions of MacDonald & Booth 1990, shared by SweepSAH and SBVH's
 // object split (Stich et al. 2009): with the references of a node sorted by centroid along each axis,
-// every split of a sorted order into a prefix and a suffix is priced by SAH, A(L)·N(L) + A(R)·N(R),
-// from one suffix sweep of boxes and one prefix sweep.
+// every split plane, i.e. every cut of a sorted order between two distinct centroids, is priced by SAH,
+// A(L)·N(L) + A(R)·N(R), from one suffix sweep of boxes and one prefix sweep. A plane classifies
+// references by centroid (the paper, §2), so references of equal centroid along the axis stay on one
+// side: cutting a run of equal centroids would part them by id alone, a partition no plane makes.
 //
 // The orders are computed once per build and then kept: a node's three orders are partitioned stably
 // into its children's, so that no node sorts again (O(n log n) in all for a balanced tree).
@@ -53,9 +55,10 @@ struct ObjectSplit {
     double cost = 0;  ///< A(L)·N(L) + A(R)·N(R) in half areas
 };
 
-/// Sweeps all 3·(n-1) splits of a node of n >= 2 items whose orders start at orders[0..2]; `scratch`
-/// holds n floats. Ties go to the lowest axis, then to the position nearest the middle (so that a pile
-/// of identical boxes is halved rather than peeled one by one).
+/// Sweeps every split plane of a node of n >= 2 items, on each axis the cuts of orders[axis] between
+/// distinct centroids; `scratch` holds n floats. Ties go to the lowest axis, then to the position
+/// nearest the middle. A node with no plane (all centroids equal on every axis) is halved in the order
+/// along x, so that a pile of identical boxes is halved rather than peeled one by one.
 ObjectSplit find_object_split(const std::array<const SweepItem*, 3>& orders, std::int32_t n, float* scratch);
 
 /// The union of the boxes of items[0..n).
