@@ -1,6 +1,7 @@
 #include "cpu/leaf_collapse.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 #include "trbvh/no_init_vector.hpp"
 
@@ -18,6 +19,7 @@ struct CollapsePlan {
     NoInitVector<std::int32_t> leaf_prim;   ///< triangle of each intermediate leaf
     std::vector<std::int32_t> gathered;     ///< references per final leaf, before repeats are merged
     NoInitVector<std::int32_t> source;      ///< intermediate node of each final node
+    std::atomic<bool> merged{false};        ///< whether some leaf merged repeats (only with splitting)
 
     bool collapses(std::int32_t node) const { return tree.final_size[node] == 1; }
 };
@@ -63,7 +65,9 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
         out.box[it.index] = tree.box[it.node];
         out.prim_start[it.index] = it.ref_offset;
         if (plan.collapses(it.node)) {
-            out.prim_count[it.index] = gather_leaf(tree, plan.leaf_prim.data(), it.node, &plan.gathered[it.ref_offset], walk);
+            const std::int32_t kept = gather_leaf(tree, plan.leaf_prim.data(), it.node, &plan.gathered[it.ref_offset], walk);
+            out.prim_count[it.index] = kept;
+            if (kept < tree.count[it.node]) plan.merged.store(true, std::memory_order_relaxed);
             continue;
         }
         const std::int32_t l = tree.left[it.node], r = tree.right[it.node];
@@ -94,7 +98,7 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
 
-    CollapsePlan plan{tree, {}, {}, {}};
+    CollapsePlan plan{tree, {}, {}, {}, {}};
     plan.leaf_prim.resize(static_cast<std::size_t>(m));
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::int32_t k = 0; k < m; ++k) plan.leaf_prim[k] = refs.prim[tree.leaf_ref[k]];
@@ -111,16 +115,16 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int
 #pragma omp single
     emit_subtree(plan, out, 0, 0, 0);
 
+    if (!plan.merged.load(std::memory_order_relaxed)) {
+        out.prim_ids = std::move(plan.gathered);
+        return;
+    }
     // Compact away the slots that merged repeats left empty (none without splitting). Every node's
     // subtree follows it in pre-order, so subtracting the slots freed before a node moves its range.
     std::vector<std::int32_t> freed(static_cast<std::size_t>(num_final) + 1, 0);
     for (std::int32_t i = 0; i < num_final; ++i) {
         const std::int32_t slots = plan.collapses(plan.source[i]) ? tree.count[plan.source[i]] : 0;
         freed[i + 1] = freed[i] + (slots - out.prim_count[i]);
-    }
-    if (freed[num_final] == 0) {
-        out.prim_ids = std::move(plan.gathered);
-        return;
     }
     out.prim_ids.resize(plan.gathered.size() - static_cast<std::size_t>(freed[num_final]));
     for (std::int32_t i = 0; i < num_final; ++i) {
