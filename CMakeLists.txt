@@ -65,6 +65,8 @@ if(TRBVH_PYTHON OR SKBUILD)
   file(GLOB TRBVH_BINDING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/src/*.cpp)
   pybind11_add_module(_core ${TRBVH_BINDING_SOURCES})
   target_include_directories(_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+  # The bindings compile the core math headers too: no fused multiply-adds there either.
+  target_compile_options(_core PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
   target_link_libraries(_core PRIVATE trbvh)
   if(TRBVH_CUDA_ENABLED)
     target_link_libraries(_core PRIVATE trbvh_cuda)

@@ -23,7 +23,10 @@ struct MeshPointers {
     const float* vertices;
     const std::uint32_t* faces;
 
-    __device__ Vec3 vertex(std::uint32_t v) const { return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]}; }
+    __device__ Vec3 vertex(std::uint32_t v) const {
+        const float* p = vertices + 3 * static_cast<std::size_t>(v);
+        return {p[0], p[1], p[2]};
+    }
     __device__ void triangle(std::int32_t prim, Vec3& a, Vec3& b, Vec3& c) const {
         const std::uint32_t* f = faces + 3 * static_cast<std::int64_t>(prim);
         a = vertex(f[0]);

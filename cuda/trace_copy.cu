@@ -24,7 +24,8 @@ __device__ bool zero_area(const Vec3& a, const Vec3& b, const Vec3& c) {
 
 __device__ Vec3 vertex(const float* vertices, std::uint32_t num_vertices, std::uint32_t v) {
     v = v < num_vertices ? v : 0u;  // the input check has refused such a mesh; read nothing outside it
-    return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]};
+    const float* p = vertices + 3 * static_cast<std::size_t>(v);
+    return {p[0], p[1], p[2]};
 }
 
 __global__ void gather_triangles(const float* vertices, std::uint32_t num_vertices, const std::uint32_t* faces,

@@ -7,11 +7,14 @@ namespace trbvh::cuda {
 
 namespace {
 
-/// Vertex v, or vertex 0 for an index out of range (the input check, whose verdict comes later, refuses
-/// such a mesh; until then no kernel may read outside the array).
+/// Vertex v; the origin for an index out of range or a coordinate that is NaN or infinite. The input check,
+/// whose verdict comes later, refuses such a mesh; until then no kernel may read outside the array, and no
+/// NaN may reach the boxes, whose areas steer the treelet rounds.
 __device__ Vec3 load_vertex(const float* vertices, std::uint32_t num_vertices, std::uint32_t v) {
-    v = v < num_vertices ? v : 0u;
-    return {vertices[3 * v], vertices[3 * v + 1], vertices[3 * v + 2]};
+    if (v >= num_vertices) return {0.0f, 0.0f, 0.0f};
+    const float* p = vertices + 3 * static_cast<std::size_t>(v);
+    const Vec3 q{p[0], p[1], p[2]};
+    return isfinite(q.x) && isfinite(q.y) && isfinite(q.z) ? q : Vec3{0.0f, 0.0f, 0.0f};
 }
 
 __global__ void triangle_boxes(const float* vertices, std::uint32_t num_vertices, const std::uint32_t* faces,

@@ -144,10 +144,11 @@ def test_out_of_device_memory_raises_memory_error_and_later_builds_work():
     v, f = random_mesh(2_000_000, seed=9)
     dv, df = cp.asarray(v), cp.asarray(f)
     trbvh.build(dv[:3000], df[:1000], device="cuda", split_budget=0.1)  # every kernel loaded beforehand
+    need = trbvh.build(dv, df, device="cuda")._native.peak_device_bytes
     trbvh._core.cuda_release_memory()
     cp.get_default_memory_pool().free_all_blocks()
     free, _ = cp.cuda.runtime.memGetInfo()
-    hog = cp.cuda.alloc(free - 256 * 2**20)  # leaves 256 MB; the build needs about 300 MB
+    hog = cp.cuda.alloc(free - need // 2)  # leaves half of what the build needs
     try:
         with pytest.raises(MemoryError, match="CUDA out of memory"):
             trbvh.build(dv, df, device="cuda")

@@ -83,7 +83,10 @@ TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, i
     for (int leaves = 2; leaves < n; ++leaves) {
         const typename Warp::template Lanes<float> best_key = w.reduce_max(key, Warp::kWidth);
         w.for_each_lane([&](int lane) { is_best[lane] = lane < leaves && key[lane] == best_key[lane]; });
-        const int best = lowest_lane(w.ballot(is_best));
+        // No lane holds the maximum only when a key is NaN (a NaN box the input check rejects after the fact
+        // on a GPU): lane 0 then keeps every index inside the tree.
+        const std::uint32_t votes = w.ballot(is_best);
+        const int best = votes != 0 ? lowest_lane(votes) : 0;
         const std::int32_t node = w.broadcast(leaf, best);
         const std::int32_t node_left = tree.left[node], node_right = tree.right[node];
         w.for_each_lane([&](int lane) {
