@@ -1,6 +1,7 @@
 // SweepSAH, the paper's baseline without splitting (Table 3): the greedy top-down full sweep of
-// MacDonald & Booth 1990. Every node takes the object split of least SAH over all axes and positions,
-// down to one reference per leaf; the Eq. 2 leaf collapse (§3.1) is left to the caller, as for LBVH.
+// MacDonald & Booth 1990. Every node takes the object split of least SAH over all split planes of all
+// three axes (object_split_sweep.hpp), down to one reference per leaf; the Eq. 2 leaf collapse (§3.1)
+// is left to the caller, as for LBVH.
 #pragma once
 
 #include "cpu/binary_tree.hpp"
