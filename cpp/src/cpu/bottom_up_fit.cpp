@@ -26,39 +26,36 @@ void fit_leaf(BinaryTree& tree, const References& refs, const SahParams& sah, st
 }  // namespace
 
 void bottom_up_fit(BinaryTree& tree, const References& refs, const SahParams& sah, int threads) {
-    // bottom_up_traversal's walks (Karras 2012 §4), with one shortcut: an internal node whose children are
-    // both leaves is visited by its left leaf's walk right after both leaves, without touching its counter,
-    // and its right leaf's walk does nothing. The tree does not change during the fit, so which walk visits
-    // a node changes nothing but the time.
+    // bottom_up_traversal's walks (Karras 2012 §4), arranged so that fewer nodes need their counter: every
+    // leaf is fitted first, in one parallel pass; then a walk starts at each node whose children are both
+    // leaves, and a node with one leaf child is visited by the walk that arrives from its other child right
+    // away. Only a node with two internal children stops the first walk to arrive (an atomic counter). The
+    // tree does not change during the fit, so which walk visits a node changes nothing but the time.
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
-    if (m == 1) {
-        fit_leaf(tree, refs, sah, 0);
-        return;
-    }
-    std::unique_ptr<std::atomic<std::uint32_t>[]> arrivals(new std::atomic<std::uint32_t>[m - 1]);
+    const std::int32_t num_internal = tree.num_internal();
+    std::unique_ptr<std::atomic<std::uint32_t>[]> arrivals(new std::atomic<std::uint32_t>[m > 1 ? m - 1 : 1]);
 #pragma omp parallel num_threads(threads)
     {
-#pragma omp for schedule(static)
-        for (std::int32_t i = 0; i < m - 1; ++i) arrivals[i].store(0, std::memory_order_relaxed);
+#pragma omp for schedule(static) nowait
+        for (std::int32_t i = 0; i < num_internal; ++i) arrivals[i].store(0, std::memory_order_relaxed);
 #pragma omp for schedule(static)
         for (std::int32_t k = 0; k < m; ++k) {
             if (k + kPrefetchLeaves < m) __builtin_prefetch(&refs.box[tree.leaf_ref[k + kPrefetchLeaves]]);
-            const std::int32_t node = tree.leaf_node(k);
-            std::int32_t p = tree.parent[node];
-            const std::int32_t l = tree.left[p], r = tree.right[p];
-            const bool pair = tree.is_leaf(l) && tree.is_leaf(r);
-            if (pair && node == r) continue;  // the left leaf's walk visits this leaf and the parent
             fit_leaf(tree, refs, sah, k);
-            if (pair) {
-                fit_leaf(tree, refs, sah, r - tree.num_internal());
-                refit_node(tree, p, sah);
-                p = tree.parent[p];
-            }
-            while (p >= 0) {
-                if (arrivals[p].fetch_add(1, std::memory_order_acq_rel) == 0) break;
-                refit_node(tree, p, sah);
-                p = tree.parent[p];
+        }
+        // The barrier at the end of the loop above publishes the leaves and the cleared counters.
+#pragma omp for schedule(static)
+        for (std::int32_t i = 0; i < num_internal; ++i) {
+            if (!tree.is_leaf(tree.left[i]) || !tree.is_leaf(tree.right[i])) continue;
+            std::int32_t node = i;
+            for (;;) {
+                refit_node(tree, node, sah);
+                const std::int32_t p = tree.parent[node];
+                if (p < 0) break;
+                const std::int32_t sibling = tree.left[p] == node ? tree.right[p] : tree.left[p];
+                if (!tree.is_leaf(sibling) && arrivals[p].fetch_add(1, std::memory_order_acq_rel) == 0) break;
+                node = p;
             }
         }
     }
