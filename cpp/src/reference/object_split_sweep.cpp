@@ -45,20 +45,17 @@ ObjectSplit find_object_split(const std::array<const SweepItem*, 3>& orders, std
         Aabb left = Aabb::empty();
         double axis_cost = -1;
         std::int32_t axis_position = 1;
-        std::uint32_t previous_key = centroid_key(items[0].box, axis);
+        // Twice the centroid, compared as floats: equal exactly where centroid_key is (-0 == +0).
+        float previous = axis_of(items[0].box.lo, axis) + axis_of(items[0].box.hi, axis);
         for (std::int32_t i = 1; i < n; ++i) {
             left.grow(items[i - 1].box);
-            const std::uint32_t key = centroid_key(items[i].box, axis);
-            const bool plane = key != previous_key;
-            previous_key = key;
-            if (!plane && !(axis == 0 && i == n / 2)) continue;
             const double cost = static_cast<double>(left.half_area()) * i + static_cast<double>(scratch[i]) * (n - i);
-            if (!plane) {
-                middle_cost = cost;
-                continue;
-            }
-            if (axis_cost < 0 || cost < axis_cost ||
-                (cost == axis_cost && std::abs(2 * i - n) < std::abs(2 * axis_position - n))) {
+            if (axis == 0 && i == n / 2) middle_cost = cost;
+            const float centroid = axis_of(items[i].box.lo, axis) + axis_of(items[i].box.hi, axis);
+            const bool plane = centroid != previous;
+            previous = centroid;
+            if (plane && (axis_cost < 0 || cost < axis_cost ||
+                          (cost == axis_cost && std::abs(2 * i - n) < std::abs(2 * axis_position - n)))) {
                 axis_cost = cost;
                 axis_position = i;
             }
