@@ -26,7 +26,7 @@ Bvh build(const MeshView& input, const BuildConfig& config) {
     if (config.invalid == InvalidTriangles::Skip) {
         valid = valid_triangles(input, threads);
     } else {
-        validate_mesh(input);
+        validate_mesh(input, threads);
         valid.input = input;
     }
     timer.lap("validate");

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cpu/parallel.hpp"
 #include "trbvh/mesh.hpp"
 
 namespace trbvh {
@@ -13,9 +14,9 @@ namespace trbvh {
 namespace {
 
 template <class BadRow>
-std::int64_t first_bad_row(std::int64_t rows, BadRow bad) {
+std::int64_t first_bad_row(std::int64_t rows, int threads, BadRow bad) {
     std::int64_t first = rows;
-#pragma omp parallel for reduction(min : first) schedule(static)
+#pragma omp parallel for num_threads(threads) reduction(min : first) schedule(static)
     for (std::int64_t r = 0; r < rows; ++r)
         if (bad(r)) first = std::min(first, r);
     return first;
@@ -33,10 +34,11 @@ void validate_mesh_arrays(const MeshView& mesh) {
                                     " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
 }
 
-void validate_mesh(const MeshView& mesh) {
+void validate_mesh(const MeshView& mesh, int threads) {
     validate_mesh_arrays(mesh);
+    threads = cpu::resolve_threads(threads);
     const std::int64_t nv = static_cast<std::int64_t>(mesh.num_vertices);
-    const std::int64_t bad_vertex = first_bad_row(nv, [&](std::int64_t r) {
+    const std::int64_t bad_vertex = first_bad_row(nv, threads, [&](std::int64_t r) {
         const float* p = mesh.vertices + 3 * r;
         return !(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]));
     });
@@ -48,7 +50,7 @@ void validate_mesh(const MeshView& mesh) {
     }
     const std::int64_t nf = static_cast<std::int64_t>(mesh.num_faces);
     const std::uint64_t limit = mesh.num_vertices;
-    const std::int64_t bad_face = first_bad_row(nf, [&](std::int64_t r) {
+    const std::int64_t bad_face = first_bad_row(nf, threads, [&](std::int64_t r) {
         const std::uint32_t* f = mesh.faces + 3 * r;
         return f[0] >= limit || f[1] >= limit || f[2] >= limit;
     });

@@ -26,8 +26,9 @@ struct MeshView {
 };
 
 /// Checks the arrays (validate_mesh_arrays), then that every coordinate is finite and every index is in
-/// range. Throws std::invalid_argument naming the array and the first bad row.
-void validate_mesh(const MeshView& mesh);
+/// range, on `threads` threads (0: all available). Throws std::invalid_argument naming the array and the
+/// first bad row.
+void validate_mesh(const MeshView& mesh, int threads = 0);
 
 /// Checks the arrays but not their values: a pointer is set wherever its count is nonzero, and there are
 /// no more triangles than a BVH can index (int32 node and reference ids). Throws std::invalid_argument.
