@@ -6,7 +6,7 @@ that the trace copy (the layout ray queries read) is made from on the first ray 
 by one query, so that the trace copy is timed too, and totals are given without it (the build) and with it (build and
 first query's set-up). Embree's Morton (its fastest) and binned SAH builds (bench/embree_builds.py) take turns with
 ours at 2 threads, round by round, so that the machine's drifting speed moves both alike; the ratio is the median of
-the rounds' ratios. About 2 minutes on 2 cores.
+the rounds' ratios. About a minute on 2 cores.
 Usage: python bench/bench_lbvh.py [--repeats 5]
 """
 
