@@ -33,9 +33,8 @@ def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict, di
             lbvh_ms = sum(stages.get(s, 0.0) for s in LBVH_STAGES)
             rows.append([name, f"{mesh.num_triangles:,}", builder, f"{bvh.sah_cost():.2f}", f"{lbvh_ms:.1f}",
                          f"{stages.get('optimize', 0.0):.1f}", f"{stages['collapse']:.1f}",
-                         f"{stages.get('trace_copy', 0.0):.1f}", f"{stages['total']:.1f}"])
-    header = ["scene", "triangles", "builder", "SAH", "LBVH stages ms", "optimize ms", "collapse ms",
-              "trace copy ms", "total ms"]
+                         f"{stages['total']:.1f}"])
+    header = ["scene", "triangles", "builder", "SAH", "LBVH stages ms", "optimize ms", "collapse ms", "total ms"]
     return table(header, rows), sah, total
 
 
@@ -103,8 +102,9 @@ def main() -> None:
     stages, sah, total = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
             "(LBVH stages: references, Morton codes, sort, hierarchy, fit). TRBVH = LBVH + 3 rounds of n = 7 "
-            "treelets with γ = 7 doubled per round + Eq. 2 collapse. The trace copy (the ray-query layout) is "
-            "made by every builder.\n\n" + stages)
+            "treelets with γ = 7 doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
+            "the mesh copy a Bvh keeps included); the trace copy (the ray-query layout) is made on the first query "
+            "and timed in the LBVH report.\n\n" + stages)
     if "dragon" in meshes:
         body += (f"\n\nPaper, Table 3, DRAGON: LBVH {PAPER_DRAGON['lbvh']}, TRBVH {PAPER_DRAGON['trbvh']} "
                  f"(ours {sah['dragon', 'trbvh']:.2f}, {100 * (sah['dragon', 'trbvh'] / PAPER_DRAGON['trbvh'] - 1):+.2f}%), "

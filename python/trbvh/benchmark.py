@@ -198,16 +198,26 @@ def scene_rays(mesh, kind: str | None, settings: Settings, seed: int = 1):
     return kind, cameras, rays
 
 
-def _build_config(mesh, config: Config, device: str, threads):
-    return lambda: build(mesh.vertices, mesh.faces, builder=config.builder, device=device,
-                         split_budget=config.split_budget, threads=threads)
+_ONE_RAY = (np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+
+
+def _build_config(mesh, config: Config, device: str, threads, trace_device: str):
+    """A build that ends ready to cast rays, as Table 3's build times do: where rays are traced on the CPU, one
+    query makes the trace copy that a CPU build leaves to the first query."""
+    def run():
+        bvh = build(mesh.vertices, mesh.faces, builder=config.builder, device=device,
+                    split_budget=config.split_budget, threads=threads)
+        if trace_device == "cpu":
+            bvh.intersect(*_ONE_RAY, threads=threads)
+        return bvh
+    return run
 
 
 def build_config(mesh, config: Config, settings: Settings) -> tuple[dict, object]:
     """Build times (timed_builds), SAH and references of one configuration on one scene: (row, the BVH)."""
     device = settings.device if config.builder in GPU_BUILDERS else "cpu"
-    times, bvh = timed_builds(_build_config(mesh, config, device, settings.threads), settings.repeats,
-                              settings.build_budget_s)
+    build_fn = _build_config(mesh, config, device, settings.threads, settings.device)
+    times, bvh = timed_builds(build_fn, settings.repeats, settings.build_budget_s)
     stats = bvh.stats
     row = {"config": config.key, "label": config.label, "builder": config.builder,
            "split_budget": config.split_budget, "build_device": device, "build_ms": statistics.median(times),
