@@ -17,6 +17,12 @@ Ct = 1) over the final tree. Re-run a script to refresh its section, then `pytho
 The CPU tables come from a virtual machine of 2 cores whose speed drifts with its host's load: the same build's
 median has moved by up to 2x between runs minutes apart. Within one table the runs take turns, so compare the
 ratios a table gives rather than absolute times across tables.
+
+Memory the process touches for the first time is slow on this machine: the kernel's zeroing of fresh (huge) pages
+took 55% of the time of dragon builds with 30% pre-splits in a profile, and the fit, the collapse and the mesh
+copy of such a build ran 3-20x longer than in an unsplit build of the same mesh run beside it. Builds that need
+more memory than the one before them (pre-splitting, several BVHs kept alive as in the crossover benchmark) pay
+the most for it.
 """
 NO_GPU = """## GPU
 
