@@ -30,6 +30,7 @@ from common import ROOT, available_scenes, load, median_time, table, write_repor
 
 sys.path.insert(0, str(ROOT / "tests"))
 from bvh_checks import assert_valid_bvh  # noqa: E402
+from garbage_meshes import garbage  # noqa: E402
 
 CONFIGS = {
     "lbvh": dict(builder="lbvh"),
@@ -76,19 +77,6 @@ def random_soup(n: int, seed: int, offset=0.0):
     corners = rng.uniform(-10, 10, size=(n, 1, 3)) + rng.normal(size=(n, 3, 3))
     vertices = (corners.reshape(-1, 3) + np.asarray(offset, np.float64)).astype(np.float32)
     return vertices, np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
-
-
-def garbage(num_vertices: int, num_faces: int, seed: int, exponents=None):
-    """Random bit patterns as float32 (all exponents, or a quarter NaN/Inf and the rest in 2^(lo-127)..2^(hi-127))
-    and random int32 indices, a tenth out of range or negative."""
-    rng = np.random.default_rng(seed)
-    bits = rng.integers(0, 2**32, size=(num_vertices, 3), dtype=np.uint64).astype(np.uint32)
-    if exponents is not None:
-        exponent = np.where(rng.uniform(size=bits.shape) < 0.25, 255,
-                            rng.integers(exponents[0], exponents[1] + 1, size=bits.shape)).astype(np.uint32)
-        bits = (bits & np.uint32(0x807FFFFF)) | (exponent << np.uint32(23))
-    spill = num_vertices // 20
-    return bits.view(np.float32), rng.integers(-spill, num_vertices + spill, size=(num_faces, 3)).astype(np.int32)
 
 
 def kept_rows(vertices, faces) -> np.ndarray:
