@@ -12,8 +12,8 @@ namespace trbvh::python {
 
 namespace {
 
-template <class T>
-py::array_t<T> to_array(const std::vector<T>& v) {
+template <class T, class A>
+py::array_t<T> to_array(const std::vector<T, A>& v) {
     py::array_t<T> out(static_cast<py::ssize_t>(v.size()));
     std::copy(v.begin(), v.end(), out.mutable_data());
     return out;

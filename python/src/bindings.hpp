@@ -9,6 +9,7 @@ void bind_build(pybind11::module_& m);
 void bind_core_math(pybind11::module_& m);
 void bind_build_info(pybind11::module_& m);
 void bind_cuda(pybind11::module_& m);
+void bind_host_memory(pybind11::module_& m);
 void bind_presplit(pybind11::module_& m);
 void bind_trace(pybind11::module_& m);
 void bind_treelet(pybind11::module_& m);

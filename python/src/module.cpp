@@ -7,6 +7,7 @@ PYBIND11_MODULE(_core, m) {
     trbvh::python::bind_core_math(m);
     trbvh::python::bind_build_info(m);
     trbvh::python::bind_cuda(m);
+    trbvh::python::bind_host_memory(m);
     trbvh::python::bind_presplit(m);
     trbvh::python::bind_trace(m);
     trbvh::python::bind_treelet(m);

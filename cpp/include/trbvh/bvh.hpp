@@ -21,6 +21,7 @@
 
 #include "trbvh/config.hpp"
 #include "trbvh/core/aabb.hpp"
+#include "trbvh/no_init_vector.hpp"
 #include "trbvh/trace_copy.hpp"
 
 namespace trbvh {
@@ -28,13 +29,14 @@ namespace trbvh {
 struct LazyTraceCopy;  // cpu/lazy_trace_copy.hpp: the mesh copy kept by build() and the trace copy made from it
 
 /// The final BVH in the layout above, with what ray queries read (trace) and the build's statistics.
+/// The arrays are std::vectors whose allocator leaves new elements unset (trbvh/no_init_vector.hpp).
 /// A Bvh owns all its data (the caller's mesh may be freed after build()); a const Bvh may be traced from
 /// several threads at once.
 struct Bvh {
-    std::vector<Aabb> box;  ///< bounds of each node
-    std::vector<std::int32_t> left, right;  ///< child node ids, -1 for a leaf
-    std::vector<std::int32_t> prim_start, prim_count;  ///< each node's range of prim_ids; count 0 if internal
-    std::vector<std::int32_t> prim_ids;  ///< the input triangle of each reference, leaves left to right
+    NoInitVector<Aabb> box;  ///< bounds of each node
+    NoInitVector<std::int32_t> left, right;  ///< child node ids, -1 for a leaf
+    NoInitVector<std::int32_t> prim_start, prim_count;  ///< each node's range of prim_ids; count 0 if internal
+    NoInitVector<std::int32_t> prim_ids;  ///< the input triangle of each reference, leaves left to right
 
     SahParams sah{};  ///< the Ci and Ct the build used (Eq. 1, 2), and sah_cost() reports with
     std::string builder;  ///< builder_name() of the builder that made the hierarchy

@@ -6,6 +6,10 @@
 // - Blocks of 4 MiB and more are mapped on their own, 2 MiB aligned, with transparent huge pages asked for
 //   (Linux madvise): a build touches a few hundred MiB of fresh memory, and with 4 KiB pages the kernel's
 //   page faults take about a tenth of an LBVH build's time.
+// - Released large blocks are kept for reuse, up to a cap (set_block_cache_limit), instead of going back
+//   to the system: the kernel zeroes every page of a fresh mapping on its first touch, which on a 2-core
+//   machine costs as much as an LBVH build's own work, while a kept block is already mapped. A request
+//   takes the smallest kept block that holds it and is at most twice its size.
 #pragma once
 
 #include <cstddef>
@@ -21,6 +25,13 @@ namespace trbvh {
 constexpr std::size_t kLargeBlockBytes = std::size_t{4} << 20;
 void* allocate_large_block(std::size_t bytes);
 void release_large_block(void* p, std::size_t bytes) noexcept;
+
+/// The most bytes of released large blocks kept for reuse; 0 keeps none and unmaps those kept. The
+/// default is 1 GiB, or the environment variable TRBVH_BLOCK_CACHE_MB (in MiB) where set.
+void set_block_cache_limit(std::size_t bytes);
+std::size_t block_cache_limit();
+/// Bytes held in released blocks kept for reuse.
+std::size_t cached_block_bytes();
 
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {

@@ -4,6 +4,7 @@ namespace trbvh::cpu {
 
 void BinaryTree::resize(std::int32_t m) {
     num_leaves = m;
+    range_numbered = false;
     const std::size_t nodes = static_cast<std::size_t>(num_nodes());
     const std::size_t internal = static_cast<std::size_t>(num_internal());
     left.resize(internal);

@@ -1,7 +1,7 @@
 #include "cpu/bottom_up_fit.hpp"
 
-#include <atomic>
-#include <memory>
+#include <stdexcept>
+#include <vector>
 
 #include "cpu/bottom_up_traversal.hpp"
 
@@ -11,6 +11,14 @@ namespace {
 
 /// Leaves ahead whose reference box is prefetched: the boxes are read in sorted order, scattered in memory.
 constexpr std::int32_t kPrefetchLeaves = 16;
+
+/// Subtrees over fewer leaves than this are fitted by one walk each.
+constexpr std::int32_t kSubtreeLeaves = 4096;
+
+/// An internal node and the leaves [first, last] below it.
+struct Range {
+    std::int32_t node, first, last;
+};
 
 void fit_leaf(BinaryTree& tree, const References& refs, const SahParams& sah, std::int32_t k) {
     const std::int32_t node = tree.leaf_node(k);
@@ -23,42 +31,68 @@ void fit_leaf(BinaryTree& tree, const References& refs, const SahParams& sah, st
     tree.final_size[node] = 1;
 }
 
+/// Fits the internal nodes of the subtree under internal node `root`, children before parents: a node is
+/// pushed once on the way down (its id) and once more to be fitted (its id complemented).
+void fit_subtree(BinaryTree& tree, const SahParams& sah, std::int32_t root, std::vector<std::int32_t>& walk) {
+    walk.assign(1, root);
+    while (!walk.empty()) {
+        const std::int32_t v = walk.back();
+        walk.pop_back();
+        if (v < 0) {
+            refit_node(tree, ~v, sah);
+            continue;
+        }
+        walk.push_back(~v);
+        const std::int32_t l = tree.left[v], r = tree.right[v];
+        if (!tree.is_leaf(r)) walk.push_back(r);
+        if (!tree.is_leaf(l)) walk.push_back(l);
+    }
+}
+
 }  // namespace
 
 void bottom_up_fit(BinaryTree& tree, const References& refs, const SahParams& sah, int threads) {
-    // bottom_up_traversal's walks (Karras 2012 §4), arranged so that fewer nodes need their counter: every
-    // leaf is fitted first, in one parallel pass; then a walk starts at each node whose children are both
-    // leaves, and a node with one leaf child is visited by the walk that arrives from its other child right
-    // away. Only a node with two internal children stops the first walk to arrive (an atomic counter). The
-    // tree does not change during the fit, so which walk visits a node changes nothing but the time.
+    // Every leaf is fitted first, in one parallel pass. The internal nodes are then fitted children first
+    // by depth-first walks rather than Karras 2012's walks from the leaves (§4): the tree's numbering
+    // (binary_tree.hpp) places the internal nodes of a subtree over the leaves [first, last] at ids in
+    // [first, last], so a walk stays inside one small stretch of each array, and needs no counters. The
+    // nodes over at least kSubtreeLeaves leaves (the top of the tree) are found top-down and fitted last, in
+    // the reverse of that order; the subtrees below them are fitted in parallel, one walk each. The tree
+    // does not change during the fit, so who fits a node changes nothing but the time.
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
-    const std::int32_t num_internal = tree.num_internal();
-    std::unique_ptr<std::atomic<std::uint32_t>[]> arrivals(new std::atomic<std::uint32_t>[m > 1 ? m - 1 : 1]);
+    if (!tree.range_numbered) throw std::logic_error("bottom_up_fit: the tree is not numbered by leaf ranges");
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::int32_t k = 0; k < m; ++k) {
+        if (k + kPrefetchLeaves < m) __builtin_prefetch(&refs.box[tree.leaf_ref[k + kPrefetchLeaves]]);
+        fit_leaf(tree, refs, sah, k);
+    }
+    if (m == 1) return;
+
+    std::vector<std::int32_t> top;       // internal nodes over at least kSubtreeLeaves leaves, parents first
+    std::vector<std::int32_t> subtrees;  // roots of the internal subtrees below them
+    std::vector<Range> pending{{0, 0, m - 1}};
+    while (!pending.empty()) {
+        const Range r = pending.back();
+        pending.pop_back();
+        if (r.last - r.first + 1 < kSubtreeLeaves) {
+            subtrees.push_back(r.node);
+            continue;
+        }
+        top.push_back(r.node);
+        const std::int32_t l = tree.left[r.node], rt = tree.right[r.node];
+        const std::int32_t split = tree.is_leaf(l) ? l - tree.num_internal() : l;  // the left child's last leaf
+        if (!tree.is_leaf(l)) pending.push_back({l, r.first, split});
+        if (!tree.is_leaf(rt)) pending.push_back({rt, split + 1, r.last});
+    }
+    const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
 #pragma omp parallel num_threads(threads)
     {
-#pragma omp for schedule(static) nowait
-        for (std::int32_t i = 0; i < num_internal; ++i) arrivals[i].store(0, std::memory_order_relaxed);
-#pragma omp for schedule(static)
-        for (std::int32_t k = 0; k < m; ++k) {
-            if (k + kPrefetchLeaves < m) __builtin_prefetch(&refs.box[tree.leaf_ref[k + kPrefetchLeaves]]);
-            fit_leaf(tree, refs, sah, k);
-        }
-        // The barrier at the end of the loop above publishes the leaves and the cleared counters.
-#pragma omp for schedule(static)
-        for (std::int32_t i = 0; i < num_internal; ++i) {
-            if (!tree.is_leaf(tree.left[i]) || !tree.is_leaf(tree.right[i])) continue;
-            std::int32_t node = i;
-            for (;;) {
-                refit_node(tree, node, sah);
-                const std::int32_t p = tree.parent[node];
-                if (p < 0) break;
-                const std::int32_t sibling = tree.left[p] == node ? tree.right[p] : tree.left[p];
-                if (!tree.is_leaf(sibling) && arrivals[p].fetch_add(1, std::memory_order_acq_rel) == 0) break;
-                node = p;
-            }
-        }
+        std::vector<std::int32_t> walk;
+#pragma omp for schedule(dynamic, 1)
+        for (std::int64_t t = 0; t < num_subtrees; ++t) fit_subtree(tree, sah, subtrees[t], walk);
     }
+    for (auto it = top.rbegin(); it != top.rend(); ++it) refit_node(tree, *it, sah);
 }
 
 void refit_final_sizes(BinaryTree& tree, const SahParams& sah, int threads) {

@@ -6,9 +6,10 @@
 
 namespace trbvh::cpu {
 
-/// Leaves take their reference's box, N = 1 and C = Ct·A; each internal node the union of its
-/// children, N = N(l) + N(r) and C = min(Ci·A + C(l) + C(r), Ct·A·N). Final sizes: 1 for a leaf and
-/// where C takes the leaf case, else 1 + the children's.
+/// Leaves take their reference's box, N = 1 and C = Ct·A; each internal node the union of its children,
+/// N = N(l) + N(r) and C = min(Ci·A + C(l) + C(r), Ct·A·N). Final sizes: 1 for a leaf and where C takes
+/// the leaf case, else 1 + the children's. The tree must be numbered by leaf ranges (binary_tree.hpp), as
+/// every builder leaves it; the treelet rounds do not, and refit what they change themselves.
 void bottom_up_fit(BinaryTree& tree, const References& refs, const SahParams& sah, int threads);
 
 /// Recomputes the final size of every node from the tree's areas, N and C.

@@ -18,6 +18,7 @@ void lbvh_hierarchy(const NoInitVector<std::uint64_t>& sorted_codes, const NoIni
         tree.parent[node.left] = i;
         tree.parent[node.right] = i;
     }
+    tree.range_numbered = true;
 }
 
 }  // namespace trbvh::cpu

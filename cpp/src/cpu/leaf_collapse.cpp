@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <vector>
 
 #include "trbvh/no_init_vector.hpp"
 
@@ -16,26 +17,24 @@ constexpr std::int32_t kTaskNodes = 16384;
 /// final size is 1 (an internal node kept as one has at least 3).
 struct CollapsePlan {
     const BinaryTree& tree;
-    NoInitVector<std::int32_t> leaf_prim;   ///< triangle of each intermediate leaf
-    std::vector<std::int32_t> gathered;     ///< references per final leaf, before repeats are merged
-    NoInitVector<std::int32_t> source;      ///< intermediate node of each final node
-    std::atomic<bool> merged{false};        ///< whether some leaf merged repeats (only with splitting)
+    const std::int32_t* leaf_prim;  ///< triangle of each intermediate leaf, in leaf order
+    /// References per final leaf, before repeats are merged. In a tree numbered by leaf ranges the
+    /// references under a node are its leaves' (binary_tree.hpp), which leaf_prim already lists in
+    /// order: then this is leaf_prim itself and a leaf's references are sorted where they lie.
+    std::int32_t* gathered;
+    std::atomic<bool> merged{false};  ///< whether some leaf merged repeats (only with splitting)
 
     bool collapses(std::int32_t node) const { return tree.final_size[node] == 1; }
+    bool in_place() const { return gathered == leaf_prim; }
 };
 
-/// Writes the triangle ids of the references under `node`, left to right, to `out`, sorted and with
-/// repeats of one triangle merged; returns how many remain.
-std::int32_t gather_leaf(const BinaryTree& tree, const std::int32_t* leaf_prim, std::int32_t node, std::int32_t* out,
-                         std::vector<std::int32_t>& walk) {
-    if (tree.is_leaf(node)) {
-        out[0] = leaf_prim[node - tree.num_internal()];
-        return 1;
-    }
+/// Writes the triangle ids of the references under `node`, left to right, to `out`.
+void gather_references(const BinaryTree& tree, const std::int32_t* leaf_prim, std::int32_t node, std::int32_t* out,
+                       std::vector<std::int32_t>& walk) {
     std::int32_t n = 0;
     walk.assign(1, node);
     while (!walk.empty()) {
-        std::int32_t v = walk.back();
+        const std::int32_t v = walk.back();
         walk.pop_back();
         if (tree.is_leaf(v)) {
             out[n++] = leaf_prim[v - tree.num_internal()];
@@ -44,13 +43,19 @@ std::int32_t gather_leaf(const BinaryTree& tree, const std::int32_t* leaf_prim, 
             walk.push_back(tree.left[v]);
         }
     }
-    std::sort(out, out + n);
-    return static_cast<std::int32_t>(std::unique(out, out + n) - out);
+}
+
+/// Sorts the n triangle ids at `ids` and merges repeats of one triangle; returns how many remain.
+std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
+    if (n < 2) return n;
+    std::sort(ids, ids + n);
+    return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
 }
 
 /// Emits the final subtree of intermediate node `node` at pre-order index `index`, its references from
 /// `ref_offset` on: a left child follows its parent, a right child follows the left child's subtree, and
-/// reference ranges follow the same left-to-right order. Large child subtrees become tasks.
+/// reference ranges follow the same left-to-right order. Large child subtrees become tasks. Every field
+/// of every final node is written here.
 void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t index, std::int32_t ref_offset) {
     struct Item {
         std::int32_t node, index, ref_offset;
@@ -59,15 +64,24 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
     std::vector<Item> stack{{node, index, ref_offset}};
     std::vector<std::int32_t> walk;
     while (!stack.empty()) {
-        Item it = stack.back();
+        const Item it = stack.back();
         stack.pop_back();
-        plan.source[it.index] = it.node;
         out.box[it.index] = tree.box[it.node];
         out.prim_start[it.index] = it.ref_offset;
         if (plan.collapses(it.node)) {
-            const std::int32_t kept = gather_leaf(tree, plan.leaf_prim.data(), it.node, &plan.gathered[it.ref_offset], walk);
+            const std::int32_t n = tree.count[it.node];
+            std::int32_t* ids = plan.gathered + it.ref_offset;
+            if (!plan.in_place()) {
+                if (tree.is_leaf(it.node))
+                    ids[0] = plan.leaf_prim[it.node - tree.num_internal()];
+                else
+                    gather_references(tree, plan.leaf_prim, it.node, ids, walk);
+            }
+            const std::int32_t kept = sort_and_merge(ids, n);
+            out.left[it.index] = -1;
+            out.right[it.index] = -1;
             out.prim_count[it.index] = kept;
-            if (kept < tree.count[it.node]) plan.merged.store(true, std::memory_order_relaxed);
+            if (kept < n) plan.merged.store(true, std::memory_order_relaxed);
             continue;
         }
         const std::int32_t l = tree.left[it.node], r = tree.right[it.node];
@@ -75,6 +89,7 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
                                   {l, it.index + 1, it.ref_offset}};
         out.left[it.index] = children[1].index;
         out.right[it.index] = children[0].index;
+        out.prim_count[it.index] = 0;
         for (const Item& c : children) {
             if (tree.final_size[c.node] >= kTaskNodes) {
 #pragma omp task default(shared) firstprivate(c)
@@ -83,6 +98,28 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
                 stack.push_back(c);
             }
         }
+    }
+}
+
+/// Closes the slots that merged repeats left empty (none without splitting). Leaves' slots lie in pre-order,
+/// so a leaf's slots end where the next node's range starts; every node's subtree follows it in pre-order,
+/// so subtracting the slots freed before a node moves its range.
+void compact_merged(const NoInitVector<std::int32_t>& gathered, Bvh& out) {
+    const std::int32_t num_final = static_cast<std::int32_t>(out.box.size());
+    const std::int32_t num_slots = static_cast<std::int32_t>(gathered.size());
+    std::vector<std::int32_t> freed(static_cast<std::size_t>(num_final) + 1, 0);
+    for (std::int32_t i = 0; i < num_final; ++i) {
+        const std::int32_t end = i + 1 < num_final ? out.prim_start[i + 1] : num_slots;
+        const std::int32_t slots = out.left[i] < 0 ? end - out.prim_start[i] : 0;
+        freed[i + 1] = freed[i] + (slots - out.prim_count[i]);
+    }
+    out.prim_ids.resize(gathered.size() - static_cast<std::size_t>(freed[num_final]));
+    for (std::int32_t i = 0; i < num_final; ++i) {
+        const std::int32_t old_start = out.prim_start[i];
+        out.prim_start[i] = old_start - freed[i];
+        if (out.left[i] < 0)
+            std::copy(gathered.begin() + old_start, gathered.begin() + old_start + out.prim_count[i],
+                      out.prim_ids.begin() + out.prim_start[i]);
     }
 }
 
@@ -98,42 +135,28 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
 
-    CollapsePlan plan{tree, {}, {}, {}, {}};
-    plan.leaf_prim.resize(static_cast<std::size_t>(m));
+    NoInitVector<std::int32_t> leaf_prim(static_cast<std::size_t>(m));
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int32_t k = 0; k < m; ++k) plan.leaf_prim[k] = refs.prim[tree.leaf_ref[k]];
+    for (std::int32_t k = 0; k < m; ++k) leaf_prim[k] = refs.prim[tree.leaf_ref[k]];
+    NoInitVector<std::int32_t> gathered;
+    if (!tree.range_numbered) gathered.resize(static_cast<std::size_t>(tree.count[0]));
+    NoInitVector<std::int32_t>& slots = tree.range_numbered ? leaf_prim : gathered;
 
     const std::int32_t num_final = tree.final_size[0];
     out.box.resize(num_final);
-    out.left.assign(num_final, -1);
-    out.right.assign(num_final, -1);
+    out.left.resize(num_final);
+    out.right.resize(num_final);
     out.prim_start.resize(num_final);
-    out.prim_count.assign(num_final, 0);
-    plan.source.resize(num_final);
-    plan.gathered.resize(static_cast<std::size_t>(tree.count[0]));
+    out.prim_count.resize(num_final);
+    CollapsePlan plan{tree, leaf_prim.data(), slots.data()};
 #pragma omp parallel num_threads(threads)
 #pragma omp single
     emit_subtree(plan, out, 0, 0, 0);
 
-    if (!plan.merged.load(std::memory_order_relaxed)) {
-        out.prim_ids = std::move(plan.gathered);
-        return;
-    }
-    // Compact away the slots that merged repeats left empty (none without splitting). Every node's
-    // subtree follows it in pre-order, so subtracting the slots freed before a node moves its range.
-    std::vector<std::int32_t> freed(static_cast<std::size_t>(num_final) + 1, 0);
-    for (std::int32_t i = 0; i < num_final; ++i) {
-        const std::int32_t slots = plan.collapses(plan.source[i]) ? tree.count[plan.source[i]] : 0;
-        freed[i + 1] = freed[i] + (slots - out.prim_count[i]);
-    }
-    out.prim_ids.resize(plan.gathered.size() - static_cast<std::size_t>(freed[num_final]));
-    for (std::int32_t i = 0; i < num_final; ++i) {
-        const std::int32_t old_start = out.prim_start[i];
-        out.prim_start[i] = old_start - freed[i];
-        if (plan.collapses(plan.source[i]))
-            std::copy(plan.gathered.begin() + old_start, plan.gathered.begin() + old_start + out.prim_count[i],
-                      out.prim_ids.begin() + out.prim_start[i]);
-    }
+    if (plan.merged.load(std::memory_order_relaxed))
+        compact_merged(slots, out);
+    else
+        out.prim_ids = std::move(slots);
 }
 
 }  // namespace trbvh::cpu

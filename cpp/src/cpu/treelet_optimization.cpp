@@ -94,6 +94,7 @@ struct TreeletWorker {
 void optimize_treelets(BinaryTree& tree, const BuildConfig& config, int threads, TreeletForm form) {
     const std::int32_t m = tree.num_leaves;
     if (m < 2) return;
+    tree.range_numbered = false;
     const TreeArrays nodes = tree_arrays(tree);
     SubsetSchedule schedule;
     make_subset_schedule(config.treelet_size, kWarpWidth, schedule);

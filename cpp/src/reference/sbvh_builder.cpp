@@ -334,6 +334,7 @@ void build_sbvh_tree(const MeshView& mesh, References& refs, const BuildConfig& 
     timer.lap("sbvh");
     to_binary_tree(state, tree, refs);
     timer.lap("layout");
+    tree.range_numbered = true;  // link_children numbers by leaf ranges
     bottom_up_fit(tree, refs, config.sah, threads);
     timer.lap("fit");
 }

@@ -80,6 +80,7 @@ void build_sweep_sah_tree(const References& refs, const BuildConfig& config, int
         build_subtree(state, Range{0, m, 0});
     }
     timer.lap("sweep");
+    tree.range_numbered = true;  // link_children numbers by leaf ranges
     bottom_up_fit(tree, refs, config.sah, threads);
     timer.lap("fit");
 }
