@@ -52,45 +52,50 @@ void fit_subtree(BinaryTree& tree, const SahParams& sah, std::int32_t root, std:
 }  // namespace
 
 void bottom_up_fit(BinaryTree& tree, const References& refs, const SahParams& sah, int threads) {
-    // Every leaf is fitted first, in one parallel pass. The internal nodes are then fitted children first
-    // by depth-first walks rather than Karras 2012's walks from the leaves (§4): the tree's numbering
-    // (binary_tree.hpp) places the internal nodes of a subtree over the leaves [first, last] at ids in
-    // [first, last], so a walk stays inside one small stretch of each array, and needs no counters. The
-    // nodes over at least kSubtreeLeaves leaves (the top of the tree) are found top-down and fitted last, in
-    // the reverse of that order; the subtrees below them are fitted in parallel, one walk each. The tree
-    // does not change during the fit, so who fits a node changes nothing but the time.
+    // The nodes are fitted children first by depth-first walks rather than Karras 2012's walks from the
+    // leaves (§4): the tree's numbering (binary_tree.hpp) places the nodes of a subtree over the leaves
+    // [first, last] at ids in [first, last] (internal) and m-1+[first, last] (leaves), so a walk stays
+    // inside one small stretch of each array, and needs no counters. The nodes over at least
+    // kSubtreeLeaves leaves (the top of the tree) are found top-down and fitted last, in the reverse of
+    // that order; the subtrees below them are fitted in parallel, each its leaves first and then one walk,
+    // while they are in the cache. The tree does not change during the fit, so who fits a node changes
+    // nothing but the time.
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
     if (!tree.range_numbered) throw std::logic_error("bottom_up_fit: the tree is not numbered by leaf ranges");
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int32_t k = 0; k < m; ++k) {
-        if (k + kPrefetchLeaves < m) __builtin_prefetch(&refs.box[tree.leaf_ref[k + kPrefetchLeaves]]);
-        fit_leaf(tree, refs, sah, k);
+    if (m == 1) {
+        fit_leaf(tree, refs, sah, 0);
+        return;
     }
-    if (m == 1) return;
-
-    std::vector<std::int32_t> top;       // internal nodes over at least kSubtreeLeaves leaves, parents first
-    std::vector<std::int32_t> subtrees;  // roots of the internal subtrees below them
+    std::vector<std::int32_t> top;  // internal nodes over at least kSubtreeLeaves leaves, parents first
+    std::vector<Range> subtrees;    // the subtrees below them
     std::vector<Range> pending{{0, 0, m - 1}};
     while (!pending.empty()) {
         const Range r = pending.back();
         pending.pop_back();
         if (r.last - r.first + 1 < kSubtreeLeaves) {
-            subtrees.push_back(r.node);
+            subtrees.push_back(r);
             continue;
         }
         top.push_back(r.node);
         const std::int32_t l = tree.left[r.node], rt = tree.right[r.node];
         const std::int32_t split = tree.is_leaf(l) ? l - tree.num_internal() : l;  // the left child's last leaf
-        if (!tree.is_leaf(l)) pending.push_back({l, r.first, split});
-        if (!tree.is_leaf(rt)) pending.push_back({rt, split + 1, r.last});
+        pending.push_back({l, r.first, split});
+        pending.push_back({rt, split + 1, r.last});
     }
     const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
 #pragma omp parallel num_threads(threads)
     {
         std::vector<std::int32_t> walk;
 #pragma omp for schedule(dynamic, 1)
-        for (std::int64_t t = 0; t < num_subtrees; ++t) fit_subtree(tree, sah, subtrees[t], walk);
+        for (std::int64_t t = 0; t < num_subtrees; ++t) {
+            const Range r = subtrees[t];
+            for (std::int32_t k = r.first; k <= r.last; ++k) {
+                if (k + kPrefetchLeaves <= r.last) __builtin_prefetch(&refs.box[tree.leaf_ref[k + kPrefetchLeaves]]);
+                fit_leaf(tree, refs, sah, k);
+            }
+            if (!tree.is_leaf(r.node)) fit_subtree(tree, sah, r.node, walk);
+        }
     }
     for (auto it = top.rbegin(); it != top.rend(); ++it) refit_node(tree, *it, sah);
 }
