@@ -24,7 +24,7 @@ Triangle triangle_of(const MeshView& mesh, std::int32_t f) {
 }
 
 /// Σ min(⌊D·p_t⌋, s_max + 1), one of §5.1's parallel reductions; an integer sum, the same in any order.
-std::int64_t total_splits(const std::vector<float>& priority, double d, std::int64_t s_max, int threads) {
+std::int64_t total_splits(const NoInitVector<float>& priority, double d, std::int64_t s_max, int threads) {
     const std::int64_t m = static_cast<std::int64_t>(priority.size());
     std::int64_t sum = 0;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
@@ -33,7 +33,7 @@ std::int64_t total_splits(const std::vector<float>& priority, double d, std::int
 }
 
 /// Σp_t from the fixed-point terms of split.hpp: an upper bound, the same at any thread count.
-double priority_sum(const std::vector<float>& priority, int e_max, int threads) {
+double priority_sum(const NoInitVector<float>& priority, int e_max, int threads) {
     const std::int64_t m = static_cast<std::int64_t>(priority.size());
     std::uint64_t sum = 0;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
@@ -43,7 +43,7 @@ double priority_sum(const std::vector<float>& priority, int e_max, int threads) 
 
 }  // namespace
 
-double split_scale(const std::vector<float>& priority, std::int64_t s_max, int threads) {
+double split_scale(const NoInitVector<float>& priority, std::int64_t s_max, int threads) {
     const std::int64_t m = static_cast<std::int64_t>(priority.size());
     float p_max = 0.0f;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : p_max)
@@ -107,7 +107,7 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     // §5.2: the priorities over the grid the LBVH of the unsplit triangles would use.
     const Aabb grid_bounds = morton_grid_bounds(triangles, threads);
     const MortonGrid grid = morton_grid(grid_bounds);
-    std::vector<float> priority(static_cast<std::size_t>(m));
+    NoInitVector<float> priority(static_cast<std::size_t>(m));
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::int64_t t = 0; t < m; ++t) {
         const Triangle tri = triangle_of(mesh, triangles.prim[t]);
@@ -117,7 +117,7 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     if (!(d > 0.0)) return triangles;
 
     // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone.
-    std::vector<std::int64_t> offset(static_cast<std::size_t>(m) + 1);
+    NoInitVector<std::int64_t> offset(static_cast<std::size_t>(m) + 1);
     offset[0] = 0;
     for (std::int64_t t = 0; t < m; ++t) offset[t + 1] = offset[t] + 1 + split_count(d, priority[t], s_max + 1);
     const std::int64_t slots = offset[m];
@@ -127,7 +127,7 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     out.box.resize(static_cast<std::size_t>(slots));
     out.prim.resize(static_cast<std::size_t>(slots));
     out.morton_bounds = grid_bounds;
-    std::vector<std::int64_t> emitted(static_cast<std::size_t>(m));
+    NoInitVector<std::int64_t> emitted(static_cast<std::size_t>(m));
     bool short_of_slots = false;
 #pragma omp parallel num_threads(threads) reduction(|| : short_of_slots)
     {
@@ -165,7 +165,7 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
     if (!short_of_slots) return out;
 
     // Pieces too thin to cut left slots unused: close the gaps, keeping the order.
-    std::vector<std::int64_t> packed(static_cast<std::size_t>(m) + 1);
+    NoInitVector<std::int64_t> packed(static_cast<std::size_t>(m) + 1);
     packed[0] = 0;
     for (std::int64_t t = 0; t < m; ++t) packed[t + 1] = packed[t] + emitted[t];
     References dense;

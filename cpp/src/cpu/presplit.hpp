@@ -15,7 +15,7 @@ namespace trbvh::cpu {
 /// Σ⌊D·p_t⌋ <= s_max. D_min of Eq. 3 and D_max of Eq. 4 bound it, 6 rounds of bisection refine it as in
 /// the paper; further rounds follow only while the count is still more than 1% below s_max (when Eq. 4's
 /// bound is too tight or too loose), as long as the interval can shrink, at most 64 rounds in all.
-double split_scale(const std::vector<float>& priority, std::int64_t s_max, int threads);
+double split_scale(const NoInitVector<float>& priority, std::int64_t s_max, int threads);
 
 /// The references after pre-splitting `triangles` (one per triangle, as triangle_references gives) with
 /// budget β: at most ⌊β·m⌋ more than m. The pieces of a triangle follow each other in the depth-first
