@@ -18,11 +18,11 @@ The CPU tables come from a virtual machine of 2 cores whose speed drifts with it
 median has moved by up to 2x between runs minutes apart. Within one table the runs take turns, so compare the
 ratios a table gives rather than absolute times across tables.
 
-Memory the process touches for the first time is slow on this machine: the kernel's zeroing of fresh (huge) pages
-took 55% of the time of dragon builds with 30% pre-splits in a profile, and the fit, the collapse and the mesh
-copy of such a build ran 3-20x longer than in an unsplit build of the same mesh run beside it. Builds that need
-more memory than the one before them (pre-splitting, several BVHs kept alive as in the crossover benchmark) pay
-the most for it.
+Memory the process touches for the first time is slow on this machine: the kernel zeroes each fresh page on its
+first touch, and a profile of dragon builds with 30% pre-splits once spent 55% of their time there. Builds now
+keep released large blocks mapped for the next build (up to 1 GiB; trbvh.host_memory()), so after the warm-up
+build the medians below run in memory that is already mapped; a process's first build still pays for it (dragon:
+about 0.8 s for the first LBVH build, 0.1 s for the next ones).
 """
 NO_GPU = """## GPU
 
