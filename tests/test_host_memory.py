@@ -1,6 +1,10 @@
 """The host block cache (trbvh.host_memory): released large arrays are kept for the next build, and a build into
 reused (dirty) memory gives the same BVH as one into fresh memory."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -66,3 +70,11 @@ def test_build_into_reused_memory_equals_build_into_fresh_memory(restore_limit, 
 def test_bad_limit_raises(bad, error):
     with pytest.raises(error, match="limit_bytes"):
         trbvh.set_host_cache_limit(bad)
+
+
+@pytest.mark.parametrize("value,limit", [("7", 7 << 20), ("0", 0), ("-5", 1 << 30), ("12abc", 1 << 30), ("", 1 << 30)])
+def test_environment_sets_the_initial_limit(value, limit):
+    env = {**os.environ, "TRBVH_BLOCK_CACHE_MB": value}
+    out = subprocess.run([sys.executable, "-c", "import trbvh; print(trbvh.host_memory()['cache_limit_bytes'])"],
+                         env=env, capture_output=True, text=True, check=True)
+    assert int(out.stdout) == limit

@@ -52,12 +52,14 @@ void unmap_block(void* p, std::size_t) noexcept { std::free(p); }
 
 #endif
 
+/// TRBVH_BLOCK_CACHE_MB where it is a whole number of MiB (digits only), else the default.
 std::size_t initial_cache_limit() {
     const char* mb = std::getenv("TRBVH_BLOCK_CACHE_MB");
-    if (mb == nullptr || *mb == '\0') return kDefaultCacheBytes;
+    if (mb == nullptr || *mb < '0' || *mb > '9') return kDefaultCacheBytes;
     char* end = nullptr;
     const unsigned long long v = std::strtoull(mb, &end, 10);
-    return *end == '\0' ? static_cast<std::size_t>(v) << 20 : kDefaultCacheBytes;
+    if (*end != '\0' || v > (SIZE_MAX >> 20)) return kDefaultCacheBytes;
+    return static_cast<std::size_t>(v) << 20;
 }
 
 struct Block {

@@ -27,7 +27,7 @@ void* allocate_large_block(std::size_t bytes);
 void release_large_block(void* p, std::size_t bytes) noexcept;
 
 /// The most bytes of released large blocks kept for reuse; 0 keeps none and unmaps those kept. The
-/// default is 1 GiB, or the environment variable TRBVH_BLOCK_CACHE_MB (in MiB) where set.
+/// default is 1 GiB, or the environment variable TRBVH_BLOCK_CACHE_MB where it is a whole number of MiB.
 void set_block_cache_limit(std::size_t bytes);
 std::size_t block_cache_limit();
 /// Bytes held in released blocks kept for reuse.
