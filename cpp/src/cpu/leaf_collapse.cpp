@@ -4,6 +4,7 @@
 #include <atomic>
 #include <vector>
 
+#include "cpu/chunked_prefix_sum.hpp"
 #include "trbvh/no_init_vector.hpp"
 
 namespace trbvh::cpu {
@@ -101,45 +102,28 @@ void emit_subtree(CollapsePlan& plan, Bvh& out, std::int32_t node, std::int32_t 
     }
 }
 
-/// Nodes per chunk of the compaction's prefix sum: fixed, so that the result is the same at any thread count.
-constexpr std::int32_t kCompactChunk = 16384;
-
 /// Closes the slots that merged repeats left empty (none without splitting). Leaves' slots lie in pre-order,
 /// so a leaf's slots end where the next node's range starts; every node's subtree follows it in pre-order,
-/// so subtracting the slots freed before a node moves its range. The sum of the freed slots before each
-/// node is a chunked prefix sum: per chunk, over the chunks, then within each chunk.
+/// so subtracting the slots freed before a node moves its range.
 void compact_merged(const NoInitVector<std::int32_t>& gathered, Bvh& out, int threads) {
-    const std::int32_t num_final = static_cast<std::int32_t>(out.box.size());
+    const std::int64_t num_final = static_cast<std::int64_t>(out.box.size());
     const std::int32_t num_slots = static_cast<std::int32_t>(gathered.size());
-    const std::int32_t num_chunks = (num_final + kCompactChunk - 1) / kCompactChunk;
     NoInitVector<std::int32_t> freed(static_cast<std::size_t>(num_final));
-    std::vector<std::int64_t> chunk_freed(static_cast<std::size_t>(num_chunks) + 1, 0);
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int32_t c = 0; c < num_chunks; ++c) {
-        const std::int32_t end = std::min(num_final, (c + 1) * kCompactChunk);
-        std::int64_t sum = 0;
-        for (std::int32_t i = c * kCompactChunk; i < end; ++i) {
-            const std::int32_t next = i + 1 < num_final ? out.prim_start[i + 1] : num_slots;
-            freed[i] = out.left[i] < 0 ? (next - out.prim_start[i]) - out.prim_count[i] : 0;
-            sum += freed[i];
-        }
-        chunk_freed[c + 1] = sum;
-    }
-    for (std::int32_t c = 0; c < num_chunks; ++c) chunk_freed[c + 1] += chunk_freed[c];
-    out.prim_ids.resize(gathered.size() - static_cast<std::size_t>(chunk_freed[num_chunks]));
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::int32_t c = 0; c < num_chunks; ++c) {
-        const std::int32_t end = std::min(num_final, (c + 1) * kCompactChunk);
-        std::int64_t before = chunk_freed[c];
-        for (std::int32_t i = c * kCompactChunk; i < end; ++i) {
-            const std::int32_t old_start = out.prim_start[i];
-            out.prim_start[i] = static_cast<std::int32_t>(old_start - before);
-            if (out.left[i] < 0)
-                std::copy(gathered.begin() + old_start, gathered.begin() + old_start + out.prim_count[i],
-                          out.prim_ids.begin() + out.prim_start[i]);
-            before += freed[i];
-        }
-    }
+    ChunkedPrefixSum freed_before(num_final, threads);
+    const std::int64_t total = freed_before.sum([&](std::int64_t i) {
+        const std::int32_t next = i + 1 < num_final ? out.prim_start[i + 1] : num_slots;
+        freed[i] = out.left[i] < 0 ? (next - out.prim_start[i]) - out.prim_count[i] : 0;
+        return freed[i];
+    });
+    out.prim_ids.resize(gathered.size() - static_cast<std::size_t>(total));
+    freed_before.each([&](std::int64_t i) { return freed[i]; },
+                      [&](std::int64_t i, std::int64_t before) {
+                          const std::int32_t old_start = out.prim_start[i];
+                          out.prim_start[i] = static_cast<std::int32_t>(old_start - before);
+                          if (out.left[i] < 0)
+                              std::copy(gathered.begin() + old_start, gathered.begin() + old_start + out.prim_count[i],
+                                        out.prim_ids.begin() + out.prim_start[i]);
+                      });
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <vector>
 
+#include "cpu/chunked_prefix_sum.hpp"
+
 namespace trbvh::cpu {
 
 namespace {
@@ -53,25 +55,15 @@ TraceCopy make_trace_copy(const Bvh& bvh, const MeshView& mesh, int threads) {
     }
 
     // Internal nodes keep their pre-order; leaves become links in their parents. index[i], node i's place
-    // among the internal nodes, by a count per fixed chunk of nodes and a prefix over the chunks.
+    // among the internal nodes, by a chunked prefix sum.
     NoInitVector<std::int32_t> index(static_cast<std::size_t>(num_nodes));
-    const int chunks = threads;
-    std::vector<std::int32_t> chunk_start(static_cast<std::size_t>(chunks) + 1, 0);
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (int c = 0; c < chunks; ++c) {
-        std::int32_t internal = 0;
-        for (std::int64_t i = num_nodes * c / chunks; i < num_nodes * (c + 1) / chunks; ++i)
-            internal += !bvh.is_leaf(static_cast<std::int32_t>(i));
-        chunk_start[c + 1] = internal;
-    }
-    for (int c = 0; c < chunks; ++c) chunk_start[c + 1] += chunk_start[c];
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (int c = 0; c < chunks; ++c) {
-        std::int32_t next = chunk_start[c];
-        for (std::int64_t i = num_nodes * c / chunks; i < num_nodes * (c + 1) / chunks; ++i)
-            index[i] = bvh.is_leaf(static_cast<std::int32_t>(i)) ? -1 : next++;
-    }
-    out.nodes.resize(static_cast<std::size_t>(chunk_start[chunks]));
+    const auto internal = [&](std::int64_t i) { return bvh.is_leaf(static_cast<std::int32_t>(i)) ? 0 : 1; };
+    ChunkedPrefixSum internal_before(num_nodes, threads);
+    const std::int64_t num_internal = internal_before.sum(internal);
+    internal_before.each(internal, [&](std::int64_t i, std::int64_t before) {
+        index[i] = internal(i) ? static_cast<std::int32_t>(before) : -1;
+    });
+    out.nodes.resize(static_cast<std::size_t>(num_internal));
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::int64_t i = 0; i < num_nodes; ++i) {
         if (index[i] < 0) continue;
