@@ -90,7 +90,7 @@ public:
         try {
             p = map_block(size);
         } catch (const std::bad_alloc&) {  // out of memory: give the kept blocks back and try once more
-            drop_all();
+            trim_to(0);
             p = map_block(size);
         }
         try {
@@ -129,21 +129,19 @@ public:
     }
 
     void set_limit(std::size_t bytes) {
-        std::list<Block> dropped;
         {
             std::lock_guard<std::mutex> lock(mutex_);
             limit_ = bytes;
-            while (held_ > limit_) drop_oldest(dropped);
         }
-        for (const Block& b : dropped) unmap_block(b.p, b.size);
+        trim_to(bytes);
     }
 
-    /// Unmaps every kept block, the limit unchanged.
-    void drop_all() {
+    /// Unmaps the least recently released blocks until at most `bytes` are kept.
+    void trim_to(std::size_t bytes) {
         std::list<Block> dropped;
         {
             std::lock_guard<std::mutex> lock(mutex_);
-            while (!blocks_.empty()) drop_oldest(dropped);
+            while (held_ > bytes) drop_oldest(dropped);
         }
         for (const Block& b : dropped) unmap_block(b.p, b.size);
     }
@@ -187,5 +185,6 @@ void release_large_block(void* p, std::size_t) noexcept { cache().release(p); }
 void set_block_cache_limit(std::size_t bytes) { cache().set_limit(bytes); }
 std::size_t block_cache_limit() { return cache().limit(); }
 std::size_t cached_block_bytes() { return cache().held(); }
+void release_cached_blocks() { cache().trim_to(0); }
 
 }  // namespace trbvh

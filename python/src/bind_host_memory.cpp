@@ -16,11 +16,8 @@ void bind_host_memory(py::module_& m) {
     });
     m.def("set_host_cache_limit", &set_block_cache_limit, py::arg("bytes"),
           "The most bytes of released large blocks kept mapped for later builds; 0 keeps none.");
-    m.def("release_host_memory", []() {
-        const std::size_t limit = block_cache_limit();
-        set_block_cache_limit(0);
-        set_block_cache_limit(limit);
-    }, "Returns the blocks kept for later builds to the system; the limit stays.");
+    m.def("release_host_memory", &release_cached_blocks,
+          "Returns the blocks kept for later builds to the system; the limit stays.");
 }
 
 }  // namespace trbvh::python

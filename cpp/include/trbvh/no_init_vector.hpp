@@ -32,6 +32,8 @@ void set_block_cache_limit(std::size_t bytes);
 std::size_t block_cache_limit();
 /// Bytes held in released blocks kept for reuse.
 std::size_t cached_block_bytes();
+/// Unmaps every kept block; the limit stays.
+void release_cached_blocks();
 
 template <class T>
 struct DefaultInitAllocator : std::allocator<T> {
