@@ -11,7 +11,7 @@ import pytest
 import trbvh
 from conftest import random_mesh
 
-# Enough triangles that a build's arrays are large blocks (4 MiB and more).
+# Enough triangles that a build's arrays are large blocks (1 MiB and more).
 LARGE = 250_000
 
 

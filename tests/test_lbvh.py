@@ -96,5 +96,43 @@ def test_stats_report_the_tree_and_stage_times():
     s = build_lbvh(v, f).stats
     assert s["builder"] == "lbvh" and s["triangles"] == 500 and s["references"] == 500
     assert s["leaves"] <= 500 and s["nodes"] == 2 * s["leaves"] - 1
-    assert {"morton", "sort", "hierarchy", "fit", "collapse"} <= set(s["times_ms"])
+    assert {"morton", "sort", "subtrees", "top"} <= set(s["times_ms"])
     assert all(t >= 0 for t in s["times_ms"].values())
+
+
+def _same_arrays(a, b):
+    a, b = a.to_numpy(), b.to_numpy()
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+@pytest.mark.parametrize("split_budget", [0.0, 0.5])
+@pytest.mark.parametrize("n,seed", [(1, 0), (2, 1), (3, 2), (4095, 3), (4096, 4), (30_000, 5)])
+def test_subtree_pass_equals_the_intermediate_tree_and_collapse(n, seed, split_budget):
+    """The plain LBVH is built, fitted and collapsed by subtrees; TRBVH with no rounds takes the other road, the
+    intermediate tree (Karras 2012's node by node search), the fit and the leaf collapse. Both must agree."""
+    v, f = random_mesh(n, seed=seed)
+    kw = dict(split_budget=split_budget, threads=2)
+    _same_arrays(build_lbvh(v, f, **kw), trbvh.build(v, f, builder="trbvh", rounds=0, **kw))
+
+
+def test_subtree_pass_equals_the_intermediate_tree_on_repeated_keys_and_a_collapsed_top():
+    """Duplicate Morton codes (a coarse grid of repeated triangles) and 10,000 copies of one triangle, which
+    Eq. 2 collapses into one leaf above the subtrees."""
+    rng = np.random.default_rng(11)
+    cells = rng.integers(0, 8, size=(20_000, 3)).astype(np.float32)
+    tri = np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0]], np.float32)
+    v = (cells[:, None, :] + tri[None]).reshape(-1, 3)
+    f = np.arange(len(v), dtype=np.int32).reshape(-1, 3)
+    copies_v = tri
+    copies_f = np.zeros((10_000, 3), np.int32) + np.array([0, 1, 2], np.int32)
+    for vertices, faces in [(v, f), (copies_v, copies_f)]:
+        for ci, ct in [(1.2, 1.0), (0.01, 1.0), (1.2, 50.0)]:
+            kw = dict(ci=ci, ct=ct, threads=2)
+            _same_arrays(build_lbvh(vertices, faces, **kw), trbvh.build(vertices, faces, builder="trbvh", rounds=0, **kw))
+
+
+def test_subtree_pass_equals_the_intermediate_tree_on_each_shared_scene(scene):
+    name, mesh = scene
+    _same_arrays(build_lbvh(mesh.vertices, mesh.faces), trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0))

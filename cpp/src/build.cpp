@@ -1,5 +1,6 @@
 // The CPU build pipeline (paper Fig. 3): references ─▶ intermediate tree by the chosen builder ─▶
-// leaf collapse (§3.1) ─▶ final BVH.
+// leaf collapse (§3.1) ─▶ final BVH. The plain LBVH builds, fits and collapses its tree in one pass over
+// subtrees (cpu/lbvh_subtrees.hpp), into the same final BVH.
 #include "trbvh/build.hpp"
 
 #include "cpu/lbvh_builder.hpp"
@@ -44,8 +45,8 @@ Bvh build(const MeshView& input, const BuildConfig& config) {
     }
     cpu::BinaryTree tree;
     switch (config.builder) {
-        case Builder::Lbvh:
-            cpu::build_lbvh_tree(refs, config, threads, tree, timer);
+        case Builder::Lbvh:  // straight to the final BVH, collapse included
+            cpu::build_lbvh(refs, config, threads, out, timer);
             break;
         case Builder::Trbvh:  // §3.1, Fig. 3: the LBVH, then rounds of treelet optimization (§4)
             cpu::build_lbvh_tree(refs, config, threads, tree, timer);
@@ -60,8 +61,10 @@ Bvh build(const MeshView& input, const BuildConfig& config) {
             break;
     }
     out.num_split_references = refs.size();  // SBVH's own references replace the triangles'
-    cpu::leaf_collapse(tree, refs, out, threads);
-    timer.lap("collapse");
+    if (config.builder != Builder::Lbvh) {
+        cpu::leaf_collapse(tree, refs, out, threads);
+        timer.lap("collapse");
+    }
     if (valid.num_skipped > 0) {
         const std::int64_t num_refs = static_cast<std::int64_t>(out.prim_ids.size());
 #pragma omp parallel for num_threads(threads) schedule(static)

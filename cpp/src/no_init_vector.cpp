@@ -18,7 +18,11 @@ namespace {
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
 constexpr std::size_t kDefaultCacheBytes = std::size_t{1} << 30;
 
-std::size_t mapped_size(std::size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
+/// Blocks from 16 MiB up are whole huge pages; smaller ones whole 64 KiB, so that a 1 MiB block does not take 2.
+std::size_t mapped_size(std::size_t bytes) {
+    const std::size_t unit = bytes >= (std::size_t{16} << 20) ? kHugePage : std::size_t{64} << 10;
+    return (bytes + unit - 1) / unit * unit;
+}
 
 #if defined(__linux__)
 

@@ -1,6 +1,6 @@
 """The host memory that builds keep for later builds.
 
-A build's large arrays (4 MiB and more) are mapped on their own; when released they are kept mapped, up to a limit
+A build's large arrays (1 MiB and more) are mapped on their own; when released they are kept mapped, up to a limit
 (1 GiB by default, or the environment variable TRBVH_BLOCK_CACHE_MB), so that the next build reuses pages the kernel
 has already zeroed instead of faulting in fresh ones.
 """

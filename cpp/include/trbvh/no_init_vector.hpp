@@ -3,9 +3,11 @@
 //   zero-filled. The arrays are written in full by a parallel stage right after they are sized, so a zero
 //   fill would be a wasted serial pass over memory, and the page faults of the first touch would all land
 //   on one thread.
-// - Blocks of 4 MiB and more are mapped on their own, 2 MiB aligned, with transparent huge pages asked for
+// - Blocks of 1 MiB and more are mapped on their own, 2 MiB aligned, with transparent huge pages asked for
 //   (Linux madvise): a build touches a few hundred MiB of fresh memory, and with 4 KiB pages the kernel's
-//   page faults take about a tenth of an LBVH build's time.
+//   page faults take about a tenth of an LBVH build's time. Below 1 MiB the C++ allocator serves. (A
+//   threshold of 4 MiB left a million-triangle build's index arrays, 3.5 MiB each, to malloc, which
+//   returned them to the system at every build and faulted them in again.)
 // - Released large blocks are kept for reuse, up to a cap (set_block_cache_limit), instead of going back
 //   to the system: the kernel zeroes every page of a fresh mapping on its first touch, which on a 2-core
 //   machine costs as much as an LBVH build's own work, while a kept block is already mapped. A request
@@ -22,7 +24,7 @@
 namespace trbvh {
 
 /// The size from which blocks are mapped on their own (allocate_large_block / release_large_block).
-constexpr std::size_t kLargeBlockBytes = std::size_t{4} << 20;
+constexpr std::size_t kLargeBlockBytes = std::size_t{1} << 20;
 void* allocate_large_block(std::size_t bytes);
 void release_large_block(void* p, std::size_t bytes) noexcept;
 

@@ -2,23 +2,41 @@
 
 #include "cpu/bottom_up_fit.hpp"
 #include "cpu/lbvh_hierarchy.hpp"
+#include "cpu/lbvh_subtrees.hpp"
 #include "cpu/morton_codes.hpp"
 #include "cpu/radix_sort.hpp"
 #include "trbvh/core/morton.hpp"
 
 namespace trbvh::cpu {
 
-void build_lbvh_tree(const References& refs, const BuildConfig& config, int threads, BinaryTree& tree,
-                     StageTimer& timer) {
-    NoInitVector<std::int32_t> order;
+namespace {
+
+/// The references' 60-bit Morton codes (§3.1), sorted; `order` gets the reference at each position.
+NoInitVector<std::uint64_t> sorted_morton_codes(const References& refs, int threads, NoInitVector<std::int32_t>& order,
+                                                StageTimer& timer) {
     NoInitVector<std::uint64_t> codes = morton_codes(refs, morton_grid_bounds(refs, threads), order, threads);
     timer.lap("morton");
     radix_sort_pairs(codes, order, kMortonBits, threads);
     timer.lap("sort");
+    return codes;
+}
+
+}  // namespace
+
+void build_lbvh_tree(const References& refs, const BuildConfig& config, int threads, BinaryTree& tree,
+                     StageTimer& timer) {
+    NoInitVector<std::int32_t> order;
+    const NoInitVector<std::uint64_t> codes = sorted_morton_codes(refs, threads, order, timer);
     lbvh_hierarchy(codes, order, tree, threads);
     timer.lap("hierarchy");
     bottom_up_fit(tree, refs, config.sah, threads);
     timer.lap("fit");
+}
+
+void build_lbvh(const References& refs, const BuildConfig& config, int threads, Bvh& out, StageTimer& timer) {
+    NoInitVector<std::int32_t> order;
+    const NoInitVector<std::uint64_t> codes = sorted_morton_codes(refs, threads, order, timer);
+    lbvh_subtrees(codes, order, refs, config.sah, out, threads, timer);
 }
 
 }  // namespace trbvh::cpu

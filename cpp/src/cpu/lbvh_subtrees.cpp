@@ -1,0 +1,324 @@
+#include "cpu/lbvh_subtrees.hpp"
+
+#include <algorithm>
+#include <vector>
+
+#include "trbvh/core/hd.hpp"
+
+namespace trbvh::cpu {
+
+namespace {
+
+/// Subtrees over fewer leaves than this are built, fitted and emitted by one thread each: their nodes
+/// (about 70 bytes a leaf) stay in a core's L2 cache.
+constexpr std::int32_t kSubtreeLeaves = 4096;
+
+/// Leaves ahead whose reference box is prefetched: the boxes are read in sorted order, scattered in memory.
+constexpr std::int32_t kPrefetchLeaves = 16;
+
+/// What a node's parent needs from it: its box, N(n) and C(n) of Eq. 2, and its size after the collapse.
+struct Fit {
+    Aabb box;
+    float cost;
+    std::int32_t count;
+    std::int32_t final_size;
+};
+
+inline Fit fit_leaf(const Aabb& box, const SahParams& sah) { return {box, collapsed_cost(sah, box.half_area(), 1), 1, 1}; }
+
+/// Eq. 2 for an internal node over `l` and `r`; ties go to the leaf, as refit_cost has it.
+inline Fit fit_parent(const Fit& l, const Fit& r, const SahParams& sah) {
+    Fit f;
+    f.box = merge(l.box, r.box);
+    const float area = f.box.half_area();
+    f.count = l.count + r.count;
+    const float leaf = collapsed_cost(sah, area, f.count);
+    const float inner = internal_cost(sah, area, l.cost, r.cost);
+    const bool as_leaf = leaf <= inner;
+    f.cost = as_leaf ? leaf : inner;
+    f.final_size = as_leaf ? 1 : 1 + l.final_size + r.final_size;
+    return f;
+}
+
+/// The split of the node over the sorted keys [first, last], first < last: the last leaf of its left child.
+/// With the index appended, the keys are distinct and sorted, and the node splits where their highest
+/// differing bit turns from 0 to 1: the split Karras 2012 (§4) finds from δ.
+std::int32_t radix_split(const std::uint64_t* keys, std::int32_t first, std::int32_t last) {
+    const std::uint64_t key_first = keys[first], key_last = keys[last];
+    if (key_first == key_last) {  // all keys equal: the indices' highest differing bit decides
+        const int bit = 31 - clz32(static_cast<std::uint32_t>(first) ^ static_cast<std::uint32_t>(last));
+        return ((last >> bit) << bit) - 1;
+    }
+    const int bit = 63 - clz64(key_first ^ key_last);
+    const std::uint64_t threshold = (key_last >> bit) << bit;  // the right child's smallest possible key
+    // The first key of (first, last] at or above the threshold, by a binary search whose steps are selects.
+    const std::uint64_t* base = keys + first + 1;
+    std::int32_t n = last - first;
+    while (n > 1) {
+        const std::int32_t half = n / 2;
+        base = base[half - 1] < threshold ? base + half : base;
+        n -= half;
+    }
+    return static_cast<std::int32_t>(base - keys) + (*base < threshold ? 1 : 0) - 1;
+}
+
+/// A subtree over the leaves [first, last] below the top of the tree, with the id of its root in Karras
+/// numbering (binary_tree.hpp) where it has more than one leaf.
+struct Subtree {
+    std::int32_t root, first, last;
+    Fit fit;
+    std::int32_t kept;  ///< references it holds after repeats are merged
+    std::int32_t node_offset = -1, prim_offset = 0;  ///< where it lands in the final BVH; -1: under a collapsed node
+};
+
+/// A node over at least kSubtreeLeaves leaves. A child is a top node (its index, >= 0) or a subtree (~index).
+struct TopNode {
+    std::int32_t first, last;
+    std::int32_t child[2];
+    Fit fit;
+};
+
+/// The final nodes before they move to their place: a subtree over [first, last] emits its nodes from
+/// 2·first on (it has at most 2·(last-first)+1) with child ids relative to its root, and its references
+/// from `first` on in the slot array.
+struct Staged {
+    NoInitVector<Aabb> box;
+    NoInitVector<std::int32_t> left, right, prim_start, prim_count;
+    NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
+};
+
+/// One thread's nodes of the subtree it works on: internal node id at id - first, leaf k at k - first.
+struct Workspace {
+    std::vector<Fit> inner = std::vector<Fit>(kSubtreeLeaves), leaf = std::vector<Fit>(kSubtreeLeaves);
+    std::vector<std::int32_t> split = std::vector<std::int32_t>(kSubtreeLeaves);
+    struct Frame {
+        std::int32_t id, first, last, index;  ///< index: -1 on the way down, else the final pre-order index
+    };
+    /// A depth-first walk holds at most one frame per level and one more per node on the path: 2 per leaf.
+    std::vector<Frame> stack = std::vector<Frame>(2 * kSubtreeLeaves);
+};
+
+/// Builds subtree `t` from its keys, fits it children first (Eq. 2), then emits it in pre-order with its
+/// leaves' references sorted and repeats merged, as leaf_collapse does.
+void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* sorted_refs, const References& refs,
+                   const SahParams& sah, Staged& staged, Workspace& ws) {
+    const std::int32_t first = t.first, last = t.last;
+    for (std::int32_t k = first; k <= last; ++k) {
+        if (k + kPrefetchLeaves <= last) __builtin_prefetch(&refs.box[sorted_refs[k + kPrefetchLeaves]]);
+        const std::int32_t r = sorted_refs[k];
+        ws.leaf[k - first] = fit_leaf(refs.box[r], sah);
+        staged.slots[k] = refs.prim[r];
+    }
+    auto fit_of = [&](std::int32_t id, std::int32_t a, std::int32_t b) -> const Fit& {
+        return a == b ? ws.leaf[a - first] : ws.inner[id - first];
+    };
+    if (first < last) {  // children first: a node is pushed on the way down, then again to be fitted
+        Workspace::Frame* stack = ws.stack.data();
+        std::int32_t top = 0;
+        stack[top++] = {t.root, first, last, -1};
+        while (top > 0) {
+            const Workspace::Frame f = stack[--top];
+            if (f.index < 0) {
+                const std::int32_t s = radix_split(keys, f.first, f.last);
+                ws.split[f.id - first] = s;
+                stack[top++] = {f.id, f.first, f.last, 0};
+                if (s + 1 < f.last) stack[top++] = {s + 1, s + 1, f.last, -1};
+                if (f.first < s) stack[top++] = {s, f.first, s, -1};
+            } else {
+                const std::int32_t s = ws.split[f.id - first];
+                ws.inner[f.id - first] = fit_parent(fit_of(s, f.first, s), fit_of(s + 1, s + 1, f.last), sah);
+            }
+        }
+    }
+    t.fit = fit_of(t.root, first, last);
+
+    // Pre-order: a left child follows its parent, a right child the left child's subtree; `q` runs over the
+    // references left to right, behind the slots it reads from once repeats have been merged.
+    const std::int32_t base = 2 * first;
+    std::int32_t q = first;
+    Workspace::Frame* stack = ws.stack.data();
+    std::int32_t top = 0;
+    stack[top++] = {t.root, first, last, 0};
+    while (top > 0) {
+        const Workspace::Frame f = stack[--top];
+        const Fit& fit = fit_of(f.id, f.first, f.last);
+        const std::int32_t at = base + f.index;
+        staged.box[at] = fit.box;
+        staged.prim_start[at] = q;
+        if (fit.final_size == 1) {
+            std::int32_t* ids = staged.slots.data() + f.first;
+            const std::int32_t n = f.last - f.first + 1;
+            std::int32_t kept = n;
+            if (n > 1) {
+                std::sort(ids, ids + n);
+                kept = static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
+            }
+            if (q < f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
+            staged.left[at] = -1;
+            staged.right[at] = -1;
+            staged.prim_count[at] = kept;
+            q += kept;
+            continue;
+        }
+        const std::int32_t s = ws.split[f.id - first];
+        const std::int32_t right_index = f.index + 1 + fit_of(s, f.first, s).final_size;
+        staged.left[at] = f.index + 1;
+        staged.right[at] = right_index;
+        staged.prim_count[at] = 0;
+        stack[top++] = {s + 1, s + 1, f.last, right_index};
+        stack[top++] = {s, f.first, s, f.index + 1};
+    }
+    t.kept = q - first;
+}
+
+/// The triangle ids under a collapsed top node, sorted with repeats merged.
+std::vector<std::int32_t> collapsed_ids(const TopNode& node, const std::int32_t* sorted_refs, const References& refs) {
+    std::vector<std::int32_t> ids;
+    ids.reserve(static_cast<std::size_t>(node.last - node.first + 1));
+    for (std::int32_t k = node.first; k <= node.last; ++k) ids.push_back(refs.prim[sorted_refs[k]]);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    return ids;
+}
+
+}  // namespace
+
+void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
+                   const References& refs, const SahParams& sah, Bvh& out, int threads, StageTimer& timer) {
+    out.box.clear();
+    out.left.clear();
+    out.right.clear();
+    out.prim_start.clear();
+    out.prim_count.clear();
+    out.prim_ids.clear();
+    const std::int32_t m = static_cast<std::int32_t>(sorted_codes.size());
+    if (m == 0) {
+        timer.lap("subtrees");
+        timer.lap("top");
+        return;
+    }
+    const std::uint64_t* keys = sorted_codes.data();
+
+    // The top of the tree, from the root down to the subtrees, in pre-order; subtrees left to right.
+    std::vector<TopNode> top;
+    std::vector<Subtree> subtrees;
+    struct Pending {
+        std::int32_t id, first, last, parent, side;
+    };
+    std::vector<Pending> pending{{0, 0, m - 1, -1, 0}};
+    while (!pending.empty()) {
+        const Pending p = pending.back();
+        pending.pop_back();
+        std::int32_t ref;
+        if (p.last - p.first + 1 < kSubtreeLeaves) {
+            ref = ~static_cast<std::int32_t>(subtrees.size());
+            subtrees.push_back({p.id, p.first, p.last, {}, 0});
+        } else {
+            ref = static_cast<std::int32_t>(top.size());
+            top.push_back({p.first, p.last, {0, 0}, {}});
+            const std::int32_t s = radix_split(keys, p.first, p.last);
+            pending.push_back({s + 1, s + 1, p.last, ref, 1});
+            pending.push_back({s, p.first, s, ref, 0});
+        }
+        if (p.parent >= 0) top[static_cast<std::size_t>(p.parent)].child[p.side] = ref;
+    }
+
+    Staged staged;
+    const std::size_t max_nodes = static_cast<std::size_t>(2 * m - 1);
+    staged.box.resize(max_nodes);
+    staged.left.resize(max_nodes);
+    staged.right.resize(max_nodes);
+    staged.prim_start.resize(max_nodes);
+    staged.prim_count.resize(max_nodes);
+    staged.slots.resize(static_cast<std::size_t>(m));
+    const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
+#pragma omp parallel num_threads(threads)
+    {
+        Workspace ws;
+#pragma omp for schedule(dynamic, 1)
+        for (std::int64_t i = 0; i < num_subtrees; ++i)
+            build_subtree(subtrees[i], keys, sorted_refs.data(), refs, sah, staged, ws);
+    }
+    timer.lap("subtrees");
+
+    // Fit the top children first, then place it: pre-order indices and reference offsets, left to right.
+    auto fit_of = [&](std::int32_t ref) -> const Fit& {
+        return ref >= 0 ? top[static_cast<std::size_t>(ref)].fit : subtrees[static_cast<std::size_t>(~ref)].fit;
+    };
+    for (auto it = top.rbegin(); it != top.rend(); ++it) it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
+    const std::int32_t num_final = top.empty() ? subtrees[0].fit.final_size : top[0].fit.final_size;
+    out.box.resize(static_cast<std::size_t>(num_final));
+    out.left.resize(static_cast<std::size_t>(num_final));
+    out.right.resize(static_cast<std::size_t>(num_final));
+    out.prim_start.resize(static_cast<std::size_t>(num_final));
+    out.prim_count.resize(static_cast<std::size_t>(num_final));
+    struct CollapsedTop {
+        std::int32_t prim_offset;
+        std::vector<std::int32_t> ids;
+    };
+    std::vector<CollapsedTop> collapsed;
+    bool moved = false;  // whether some reference lands elsewhere than its slot
+    std::int32_t q = 0;
+    struct Place {
+        std::int32_t ref, index;
+    };
+    std::vector<Place> walk{{top.empty() ? ~0 : 0, 0}};
+    while (!walk.empty()) {
+        const Place p = walk.back();
+        walk.pop_back();
+        if (p.ref < 0) {
+            Subtree& t = subtrees[static_cast<std::size_t>(~p.ref)];
+            t.node_offset = p.index;
+            t.prim_offset = q;
+            moved = moved || q != t.first || t.kept != t.last - t.first + 1;
+            q += t.kept;
+            continue;
+        }
+        const TopNode& node = top[static_cast<std::size_t>(p.ref)];
+        out.box[p.index] = node.fit.box;
+        out.prim_start[p.index] = q;
+        if (node.fit.final_size == 1) {
+            collapsed.push_back({q, collapsed_ids(node, sorted_refs.data(), refs)});
+            out.left[p.index] = -1;
+            out.right[p.index] = -1;
+            out.prim_count[p.index] = static_cast<std::int32_t>(collapsed.back().ids.size());
+            q += out.prim_count[p.index];
+            moved = true;
+            continue;
+        }
+        const std::int32_t right_index = p.index + 1 + fit_of(node.child[0]).final_size;
+        out.left[p.index] = p.index + 1;
+        out.right[p.index] = right_index;
+        out.prim_count[p.index] = 0;
+        walk.push_back({node.child[1], right_index});
+        walk.push_back({node.child[0], p.index + 1});
+    }
+
+    // Move every placed subtree's nodes (and, where some moved, its references) to their place.
+    if (moved) out.prim_ids.resize(static_cast<std::size_t>(q));
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (std::int64_t i = 0; i < num_subtrees; ++i) {
+        const Subtree& t = subtrees[i];
+        if (t.node_offset < 0) continue;
+        const std::int32_t from = 2 * t.first, shift = t.prim_offset - t.first;
+        for (std::int32_t j = 0; j < t.fit.final_size; ++j) {
+            const std::int32_t src = from + j, dst = t.node_offset + j;
+            out.box[dst] = staged.box[src];
+            const std::int32_t l = staged.left[src];
+            out.left[dst] = l < 0 ? -1 : l + t.node_offset;
+            out.right[dst] = l < 0 ? -1 : staged.right[src] + t.node_offset;
+            out.prim_start[dst] = staged.prim_start[src] + shift;
+            out.prim_count[dst] = staged.prim_count[src];
+        }
+        if (moved)
+            std::copy(staged.slots.begin() + t.first, staged.slots.begin() + t.first + t.kept,
+                      out.prim_ids.begin() + t.prim_offset);
+    }
+    if (moved)
+        for (const CollapsedTop& c : collapsed) std::copy(c.ids.begin(), c.ids.end(), out.prim_ids.begin() + c.prim_offset);
+    else
+        out.prim_ids = std::move(staged.slots);
+    timer.lap("top");
+}
+
+}  // namespace trbvh::cpu

@@ -1,0 +1,28 @@
+// The LBVH's hierarchy, fit and leaf collapse (§3.1, stages 3 to 5) in one pass over small subtrees, for the
+// plain LBVH, which keeps no intermediate tree: the tree of Karras 2012 is the binary radix tree of the sorted
+// keys (with the index appended to break ties), so a node over the leaves [first, last] splits where the
+// highest bit in which keys first and last differ turns from 0 to 1. The subtrees over fewer than a few
+// thousand leaves are found from the root down; each is then built from its keys, fitted (Eq. 2) and
+// emitted in pre-order by one thread while its nodes are in the cache. The nodes above them are fitted and
+// placed last, and every subtree's nodes are moved to their place in the final BVH. The output is the same,
+// array for array, as build_lbvh_tree followed by leaf_collapse.
+#pragma once
+
+#include <cstdint>
+
+#include "cpu/binary_tree.hpp"
+#include "cpu/parallel.hpp"
+#include "trbvh/bvh.hpp"
+#include "trbvh/core/sah.hpp"
+#include "trbvh/no_init_vector.hpp"
+
+namespace trbvh::cpu {
+
+/// Builds the final BVH's node and prim_ids arrays into `out` from the references sorted by their keys:
+/// `sorted_codes` the Morton codes in order, `sorted_refs` the reference at each position. Laps "subtrees"
+/// (finding, building, fitting and emitting the subtrees) and "top" (the nodes above them, and moving every
+/// subtree to its place).
+void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
+                   const References& refs, const SahParams& sah, Bvh& out, int threads, StageTimer& timer);
+
+}  // namespace trbvh::cpu
