@@ -62,10 +62,16 @@ std::int32_t radix_split(const std::uint64_t* keys, std::int32_t first, std::int
     return static_cast<std::int32_t>(base - keys) + (*base < threshold ? 1 : 0) - 1;
 }
 
-/// A subtree over the leaves [first, last] below the top of the tree, with the id of its root in Karras
-/// numbering (binary_tree.hpp) where it has more than one leaf.
+/// δ of Karras 2012 (§4) for the adjacent keys i and i+1: the length of their common prefix, with the index
+/// appended to break ties between equal keys.
+inline int adjacent_delta(const std::uint64_t* keys, std::int32_t i) {
+    const std::uint64_t x = keys[i] ^ keys[i + 1];
+    return x != 0 ? clz64(x) : 64 + clz32(static_cast<std::uint32_t>(i) ^ static_cast<std::uint32_t>(i + 1));
+}
+
+/// A subtree over the leaves [first, last] below the top of the tree.
 struct Subtree {
-    std::int32_t root, first, last;
+    std::int32_t first, last;
     Fit fit;
     std::int32_t kept;  ///< references it holds after repeats are merged
     std::int32_t node_offset = -1, prim_offset = 0;  ///< where it lands in the final BVH; -1: under a collapsed node
@@ -87,50 +93,61 @@ struct Staged {
     NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
 };
 
-/// One thread's nodes of the subtree it works on: internal node id at id - first, leaf k at k - first.
+/// One thread's nodes of the subtree it works on, by leaf positions within it: leaf k, and the internal node
+/// that splits after leaf k (every internal node splits after exactly one leaf). A child is an internal node
+/// (its split, >= 0) or a leaf (~k).
 struct Workspace {
     std::vector<Fit> inner = std::vector<Fit>(kSubtreeLeaves), leaf = std::vector<Fit>(kSubtreeLeaves);
-    std::vector<std::int32_t> split = std::vector<std::int32_t>(kSubtreeLeaves);
+    std::vector<std::int32_t> left = std::vector<std::int32_t>(kSubtreeLeaves),
+                              right = std::vector<std::int32_t>(kSubtreeLeaves),
+                              delta = std::vector<std::int32_t>(kSubtreeLeaves),
+                              spine = std::vector<std::int32_t>(kSubtreeLeaves);
     struct Frame {
-        std::int32_t id, first, last, index;  ///< index: -1 on the way down, else the final pre-order index
+        std::int32_t node, first, last, index;  ///< a node, its leaves and its final pre-order index
     };
-    /// A depth-first walk holds at most one frame per level and one more per node on the path: 2 per leaf.
-    std::vector<Frame> stack = std::vector<Frame>(2 * kSubtreeLeaves);
+    /// A pre-order walk holds at most one frame per level and the current one.
+    std::vector<Frame> stack = std::vector<Frame>(kSubtreeLeaves + 1);
+
+    const Fit& fit(std::int32_t node) const { return node >= 0 ? inner[node] : leaf[~node]; }
 };
 
-/// Builds subtree `t` from its keys, fits it children first (Eq. 2), then emits it in pre-order with its
-/// leaves' references sorted and repeats merged, as leaf_collapse does.
+/// Builds subtree `t` from its keys and fits it (Eq. 2), then emits it in pre-order with its leaves'
+/// references sorted and repeats merged, as leaf_collapse does.
 void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* sorted_refs, const References& refs,
                    const SahParams& sah, Staged& staged, Workspace& ws) {
-    const std::int32_t first = t.first, last = t.last;
-    for (std::int32_t k = first; k <= last; ++k) {
-        if (k + kPrefetchLeaves <= last) __builtin_prefetch(&refs.box[sorted_refs[k + kPrefetchLeaves]]);
-        const std::int32_t r = sorted_refs[k];
-        ws.leaf[k - first] = fit_leaf(refs.box[r], sah);
-        staged.slots[k] = refs.prim[r];
+    const std::int32_t first = t.first, n = t.last - t.first + 1;
+    for (std::int32_t k = 0; k < n; ++k) {
+        if (k + kPrefetchLeaves < n) __builtin_prefetch(&refs.box[sorted_refs[first + k + kPrefetchLeaves]]);
+        const std::int32_t r = sorted_refs[first + k];
+        ws.leaf[k] = fit_leaf(refs.box[r], sah);
+        staged.slots[first + k] = refs.prim[r];
     }
-    auto fit_of = [&](std::int32_t id, std::int32_t a, std::int32_t b) -> const Fit& {
-        return a == b ? ws.leaf[a - first] : ws.inner[id - first];
-    };
-    if (first < last) {  // children first: a node is pushed on the way down, then again to be fitted
-        Workspace::Frame* stack = ws.stack.data();
-        std::int32_t top = 0;
-        stack[top++] = {t.root, first, last, -1};
-        while (top > 0) {
-            const Workspace::Frame f = stack[--top];
-            if (f.index < 0) {
-                const std::int32_t s = radix_split(keys, f.first, f.last);
-                ws.split[f.id - first] = s;
-                stack[top++] = {f.id, f.first, f.last, 0};
-                if (s + 1 < f.last) stack[top++] = {s + 1, s + 1, f.last, -1};
-                if (f.first < s) stack[top++] = {s, f.first, s, -1};
-            } else {
-                const std::int32_t s = ws.split[f.id - first];
-                ws.inner[f.id - first] = fit_parent(fit_of(s, f.first, s), fit_of(s + 1, s + 1, f.last), sah);
-            }
+    // A node's split is the one of least δ in its range, so the tree is the Cartesian tree of the adjacent
+    // keys' δ, built left to right with a stack (the right spine, δ rising to the top): a node leaves the
+    // spine, complete and fitted, when a split of lower δ comes, which takes it as its left child.
+    std::int32_t done = ~0;  // the complete subtree that ends at the current leaf
+    std::int32_t height = 0;
+    for (std::int32_t i = 0; i + 1 < n; ++i) {
+        const int d = adjacent_delta(keys, first + i);
+        ws.delta[i] = d;
+        while (height > 0 && ws.delta[ws.spine[height - 1]] > d) {
+            const std::int32_t p = ws.spine[--height];
+            ws.right[p] = done;
+            ws.inner[p] = fit_parent(ws.fit(ws.left[p]), ws.fit(done), sah);
+            done = p;
         }
+        ws.left[i] = done;
+        ws.spine[height++] = i;
+        done = ~(i + 1);
     }
-    t.fit = fit_of(t.root, first, last);
+    while (height > 0) {
+        const std::int32_t p = ws.spine[--height];
+        ws.right[p] = done;
+        ws.inner[p] = fit_parent(ws.fit(ws.left[p]), ws.fit(done), sah);
+        done = p;
+    }
+    const std::int32_t root = done;
+    t.fit = ws.fit(root);
 
     // Pre-order: a left child follows its parent, a right child the left child's subtree; `q` runs over the
     // references left to right, behind the slots it reads from once repeats have been merged.
@@ -138,35 +155,35 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
     std::int32_t q = first;
     Workspace::Frame* stack = ws.stack.data();
     std::int32_t top = 0;
-    stack[top++] = {t.root, first, last, 0};
+    stack[top++] = {root, 0, n - 1, 0};
     while (top > 0) {
         const Workspace::Frame f = stack[--top];
-        const Fit& fit = fit_of(f.id, f.first, f.last);
+        const Fit& fit = ws.fit(f.node);
         const std::int32_t at = base + f.index;
         staged.box[at] = fit.box;
         staged.prim_start[at] = q;
         if (fit.final_size == 1) {
-            std::int32_t* ids = staged.slots.data() + f.first;
-            const std::int32_t n = f.last - f.first + 1;
-            std::int32_t kept = n;
-            if (n > 1) {
-                std::sort(ids, ids + n);
-                kept = static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
+            std::int32_t* ids = staged.slots.data() + first + f.first;
+            const std::int32_t count = f.last - f.first + 1;
+            std::int32_t kept = count;
+            if (count > 1) {
+                std::sort(ids, ids + count);
+                kept = static_cast<std::int32_t>(std::unique(ids, ids + count) - ids);
             }
-            if (q < f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
+            if (q < first + f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
             staged.left[at] = -1;
             staged.right[at] = -1;
             staged.prim_count[at] = kept;
             q += kept;
             continue;
         }
-        const std::int32_t s = ws.split[f.id - first];
-        const std::int32_t right_index = f.index + 1 + fit_of(s, f.first, s).final_size;
+        const std::int32_t s = f.node, l = ws.left[s], r = ws.right[s];
+        const std::int32_t right_index = f.index + 1 + ws.fit(l).final_size;
         staged.left[at] = f.index + 1;
         staged.right[at] = right_index;
         staged.prim_count[at] = 0;
-        stack[top++] = {s + 1, s + 1, f.last, right_index};
-        stack[top++] = {s, f.first, s, f.index + 1};
+        stack[top++] = {r, s + 1, f.last, right_index};
+        stack[top++] = {l, f.first, s, f.index + 1};
     }
     t.kept = q - first;
 }
@@ -203,22 +220,22 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     std::vector<TopNode> top;
     std::vector<Subtree> subtrees;
     struct Pending {
-        std::int32_t id, first, last, parent, side;
+        std::int32_t first, last, parent, side;
     };
-    std::vector<Pending> pending{{0, 0, m - 1, -1, 0}};
+    std::vector<Pending> pending{{0, m - 1, -1, 0}};
     while (!pending.empty()) {
         const Pending p = pending.back();
         pending.pop_back();
         std::int32_t ref;
         if (p.last - p.first + 1 < kSubtreeLeaves) {
             ref = ~static_cast<std::int32_t>(subtrees.size());
-            subtrees.push_back({p.id, p.first, p.last, {}, 0});
+            subtrees.push_back({p.first, p.last, {}, 0});
         } else {
             ref = static_cast<std::int32_t>(top.size());
             top.push_back({p.first, p.last, {0, 0}, {}});
             const std::int32_t s = radix_split(keys, p.first, p.last);
-            pending.push_back({s + 1, s + 1, p.last, ref, 1});
-            pending.push_back({s, p.first, s, ref, 0});
+            pending.push_back({s + 1, p.last, ref, 1});
+            pending.push_back({p.first, s, ref, 0});
         }
         if (p.parent >= 0) top[static_cast<std::size_t>(p.parent)].child[p.side] = ref;
     }

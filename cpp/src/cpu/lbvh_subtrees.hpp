@@ -1,9 +1,11 @@
 // The LBVH's hierarchy, fit and leaf collapse (§3.1, stages 3 to 5) in one pass over small subtrees, for the
 // plain LBVH, which keeps no intermediate tree: the tree of Karras 2012 is the binary radix tree of the sorted
 // keys (with the index appended to break ties), so a node over the leaves [first, last] splits where the
-// highest bit in which keys first and last differ turns from 0 to 1. The subtrees over fewer than a few
-// thousand leaves are found from the root down; each is then built from its keys, fitted (Eq. 2) and
-// emitted in pre-order by one thread while its nodes are in the cache. The nodes above them are fitted and
+// highest bit in which keys first and last differ turns from 0 to 1, the pair of adjacent keys with the
+// shortest common prefix (δ) in its range. The subtrees over fewer than a few thousand leaves are found from
+// the root down by binary searches for that bit; each is then built as the Cartesian tree of its adjacent
+// keys' δ in one pass left to right, fitted on the way (Eq. 2), and emitted in pre-order, by one thread
+// while its nodes are in the cache. The nodes above them are fitted and
 // placed last, and every subtree's nodes are moved to their place in the final BVH. The output is the same,
 // array for array, as build_lbvh_tree followed by leaf_collapse.
 #pragma once
