@@ -93,23 +93,38 @@ struct Staged {
     NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
 };
 
-/// One thread's nodes of the subtree it works on, by leaf positions within it: leaf k, and the internal node
-/// that splits after leaf k (every internal node splits after exactly one leaf). A child is an internal node
-/// (its split, >= 0) or a leaf (~k).
+/// One thread's nodes of the subtree it works on, by leaf positions within it: leaf k at k, and the internal
+/// node that splits after leaf k (every internal node splits after exactly one leaf) at kSubtreeLeaves + k, so
+/// that a child, leaf or not, is one index into one array.
 struct Workspace {
-    std::vector<Fit> inner = std::vector<Fit>(kSubtreeLeaves), leaf = std::vector<Fit>(kSubtreeLeaves);
+    static constexpr std::int32_t kInner = kSubtreeLeaves;
+    std::vector<Fit> fit = std::vector<Fit>(2 * kSubtreeLeaves);
     std::vector<std::int32_t> left = std::vector<std::int32_t>(kSubtreeLeaves),
-                              right = std::vector<std::int32_t>(kSubtreeLeaves),
-                              delta = std::vector<std::int32_t>(kSubtreeLeaves),
-                              spine = std::vector<std::int32_t>(kSubtreeLeaves);
+                              right = std::vector<std::int32_t>(kSubtreeLeaves);
+    /// The right spine of the tree built so far: its internal nodes and their δ.
+    std::vector<std::int32_t> spine = std::vector<std::int32_t>(kSubtreeLeaves),
+                              spine_delta = std::vector<std::int32_t>(kSubtreeLeaves);
     struct Frame {
         std::int32_t node, first, last, index;  ///< a node, its leaves and its final pre-order index
     };
     /// A pre-order walk holds at most one frame per level and the current one.
     std::vector<Frame> stack = std::vector<Frame>(kSubtreeLeaves + 1);
-
-    const Fit& fit(std::int32_t node) const { return node >= 0 ? inner[node] : leaf[~node]; }
 };
+
+/// Sorts the few triangle ids of a leaf and merges repeats; returns how many remain.
+inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
+    if (n <= 8) {
+        for (std::int32_t i = 1; i < n; ++i) {
+            const std::int32_t v = ids[i];
+            std::int32_t j = i;
+            for (; j > 0 && ids[j - 1] > v; --j) ids[j] = ids[j - 1];
+            ids[j] = v;
+        }
+    } else {
+        std::sort(ids, ids + n);
+    }
+    return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
+}
 
 /// Builds subtree `t` from its keys and fits it (Eq. 2), then emits it in pre-order with its leaves'
 /// references sorted and repeats merged, as leaf_collapse does.
@@ -119,35 +134,37 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
     for (std::int32_t k = 0; k < n; ++k) {
         if (k + kPrefetchLeaves < n) __builtin_prefetch(&refs.box[sorted_refs[first + k + kPrefetchLeaves]]);
         const std::int32_t r = sorted_refs[first + k];
-        ws.leaf[k] = fit_leaf(refs.box[r], sah);
+        ws.fit[k] = fit_leaf(refs.box[r], sah);
         staged.slots[first + k] = refs.prim[r];
     }
     // A node's split is the one of least δ in its range, so the tree is the Cartesian tree of the adjacent
     // keys' δ, built left to right with a stack (the right spine, δ rising to the top): a node leaves the
     // spine, complete and fitted, when a split of lower δ comes, which takes it as its left child.
-    std::int32_t done = ~0;  // the complete subtree that ends at the current leaf
+    constexpr std::int32_t kInner = Workspace::kInner;
+    Fit* fit = ws.fit.data();
+    std::int32_t done = 0;  // the complete subtree that ends at the current leaf
     std::int32_t height = 0;
     for (std::int32_t i = 0; i + 1 < n; ++i) {
         const int d = adjacent_delta(keys, first + i);
-        ws.delta[i] = d;
-        while (height > 0 && ws.delta[ws.spine[height - 1]] > d) {
+        while (height > 0 && ws.spine_delta[height - 1] > d) {
             const std::int32_t p = ws.spine[--height];
             ws.right[p] = done;
-            ws.inner[p] = fit_parent(ws.fit(ws.left[p]), ws.fit(done), sah);
-            done = p;
+            fit[kInner + p] = fit_parent(fit[ws.left[p]], fit[done], sah);
+            done = kInner + p;
         }
         ws.left[i] = done;
-        ws.spine[height++] = i;
-        done = ~(i + 1);
+        ws.spine[height] = i;
+        ws.spine_delta[height++] = d;
+        done = i + 1;
     }
     while (height > 0) {
         const std::int32_t p = ws.spine[--height];
         ws.right[p] = done;
-        ws.inner[p] = fit_parent(ws.fit(ws.left[p]), ws.fit(done), sah);
-        done = p;
+        fit[kInner + p] = fit_parent(fit[ws.left[p]], fit[done], sah);
+        done = kInner + p;
     }
     const std::int32_t root = done;
-    t.fit = ws.fit(root);
+    t.fit = fit[root];
 
     // Pre-order: a left child follows its parent, a right child the left child's subtree; `q` runs over the
     // references left to right, behind the slots it reads from once repeats have been merged.
@@ -158,18 +175,13 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
     stack[top++] = {root, 0, n - 1, 0};
     while (top > 0) {
         const Workspace::Frame f = stack[--top];
-        const Fit& fit = ws.fit(f.node);
+        const Fit& node = fit[f.node];
         const std::int32_t at = base + f.index;
-        staged.box[at] = fit.box;
+        staged.box[at] = node.box;
         staged.prim_start[at] = q;
-        if (fit.final_size == 1) {
+        if (node.final_size == 1) {
             std::int32_t* ids = staged.slots.data() + first + f.first;
-            const std::int32_t count = f.last - f.first + 1;
-            std::int32_t kept = count;
-            if (count > 1) {
-                std::sort(ids, ids + count);
-                kept = static_cast<std::int32_t>(std::unique(ids, ids + count) - ids);
-            }
+            const std::int32_t kept = sort_and_merge(ids, f.last - f.first + 1);
             if (q < first + f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
             staged.left[at] = -1;
             staged.right[at] = -1;
@@ -177,8 +189,8 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
             q += kept;
             continue;
         }
-        const std::int32_t s = f.node, l = ws.left[s], r = ws.right[s];
-        const std::int32_t right_index = f.index + 1 + ws.fit(l).final_size;
+        const std::int32_t s = f.node - kInner, l = ws.left[s], r = ws.right[s];
+        const std::int32_t right_index = f.index + 1 + fit[l].final_size;
         staged.left[at] = f.index + 1;
         staged.right[at] = right_index;
         staged.prim_count[at] = 0;
