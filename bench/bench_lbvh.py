@@ -1,5 +1,7 @@
-"""LBVH: time per stage (Morton, sort, hierarchy, fit, collapse) and SAH, on the demo scene and the shared scenes,
-beside Embree's Morton and binned builds timed in the same run.
+"""LBVH: time per stage and SAH, on the demo scene and the shared scenes, beside Embree's Morton and binned builds
+timed in the same run. The stages: validate, references, Morton codes, sort, then the hierarchy, fit and collapse
+of every subtree below a few thousand leaves in one pass ("subtrees"), and the nodes above them with the move of
+each subtree to its place ("top"); last the copy of the mesh that ray queries will read.
 
 Medians of 5 builds after a warm-up, at 1 and 2 threads; Mtris/s per stage. A build ends with the copy of the mesh
 that the trace copy (the layout ray queries read) is made from on the first ray query: each timed build is followed
@@ -22,7 +24,7 @@ from common import EMBREE_BINNED_SAH, available_scenes, load, table, write_repor
 from embree_builds import available as embree_available
 from embree_builds import embree_build_ms
 
-STAGES = ["validate", "references", "morton", "sort", "hierarchy", "fit", "collapse", "mesh_copy"]
+STAGES = ["validate", "references", "morton", "sort", "subtrees", "top", "mesh_copy"]
 ONE_RAY = (np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
 
 

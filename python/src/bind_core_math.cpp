@@ -1,8 +1,12 @@
-// Bindings of the shared core math, so tests can check it against straightforward Python references.
+// Bindings of the shared core math and the CPU radix sort, so tests can check them against straightforward
+// Python references.
+#include <algorithm>
+
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "cpu/radix_sort.hpp"
 #include "trbvh/core/morton.hpp"
 
 namespace py = pybind11;
@@ -26,6 +30,30 @@ void bind_core_math(py::module_& m) {
         },
         py::arg("points"), py::arg("lo"), py::arg("hi"),
         "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1).");
+    m.def(
+        "radix_sort_pairs",
+        [](const py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>& keys,
+           const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& values, int key_bits,
+           int threads) {
+            if (keys.ndim() != 1 || values.ndim() != 1 || keys.shape(0) != values.shape(0))
+                throw std::invalid_argument("keys, values: expected two 1-D arrays of one length");
+            if (key_bits < 1 || key_bits > 64) throw std::invalid_argument("key_bits: expected 1 to 64");
+            if (threads < 1) throw std::invalid_argument("threads: expected >= 1");
+            const std::size_t n = static_cast<std::size_t>(keys.shape(0));
+            NoInitVector<std::uint64_t> k(keys.data(), keys.data() + n);
+            NoInitVector<std::int32_t> v(values.data(), values.data() + n);
+            {
+                py::gil_scoped_release release;
+                cpu::radix_sort_pairs(k, v, key_bits, threads);
+            }
+            py::array_t<std::uint64_t> out_keys(static_cast<py::ssize_t>(n));
+            py::array_t<std::int32_t> out_values(static_cast<py::ssize_t>(n));
+            std::copy(k.begin(), k.end(), out_keys.mutable_data());
+            std::copy(v.begin(), v.end(), out_values.mutable_data());
+            return py::make_tuple(out_keys, out_values);
+        },
+        py::arg("keys"), py::arg("values"), py::arg("key_bits"), py::arg("threads"),
+        "The CPU builds' stable radix sort (stage 2): keys ascending over their low key_bits bits, values alongside.");
 }
 
 }  // namespace trbvh::python

@@ -12,7 +12,7 @@ namespace {
 constexpr int kMsdBits = 12;
 /// The digits within a bucket: 256 counters, cheap to clear for the small buckets most keys land in.
 constexpr int kLocalDigitBits = 8;
-/// Buckets up to this size are sorted by insertion instead.
+/// Buckets and runs up to this size are sorted by insertion instead.
 constexpr std::int64_t kInsertionMax = 32;
 
 /// Stable insertion sort of keys[0, n) by the bits of `compared`, values alongside.
@@ -30,9 +30,9 @@ void insertion_sort(std::uint64_t* keys, std::int32_t* values, std::int64_t n, s
     }
 }
 
-/// Sorts one bucket stably over bits [0, bits) (the bits above are equal in all its keys): LSD passes of
-/// kLocalDigitBits, each skipped where no key differs from the first in its digit. The bucket is read
-/// from (keys, values) and ends in (out_keys, out_values); both pairs of arrays are used as scratch.
+/// Sorts one bucket stably over bits [0, bits) (the bits above are equal in all its keys), from (keys, values)
+/// into (out_keys, out_values); both pairs are scratch. LSD passes over the top 16 varying bits, then each run of
+/// keys equal in those and above: insertion sort where short, the same again where long.
 void sort_bucket(std::uint64_t* keys, std::int32_t* values, std::uint64_t* out_keys, std::int32_t* out_values,
                  std::int64_t n, int bits) {
     const std::uint64_t compared = bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << bits) - 1;
@@ -45,13 +45,16 @@ void sort_bucket(std::uint64_t* keys, std::int32_t* values, std::uint64_t* out_k
         if (differ != 0) insertion_sort(out_keys, out_values, n, compared);
         return;
     }
+    int top = 63;
+    while (!((differ >> top) & 1)) --top;
+    const int low = top + 1 > 2 * kLocalDigitBits ? top + 1 - 2 * kLocalDigitBits : 0;
     constexpr std::size_t kBuckets = std::size_t{1} << kLocalDigitBits;
     std::uint64_t* src_keys = keys;
     std::int32_t* src_values = values;
     std::uint64_t* dst_keys = out_keys;
     std::int32_t* dst_values = out_values;
     std::uint32_t offset[kBuckets];
-    for (int shift = 0; shift < bits; shift += kLocalDigitBits) {
+    for (int shift = low; shift <= top; shift += kLocalDigitBits) {
         if (((differ >> shift) & (kBuckets - 1)) == 0) continue;
         std::fill(offset, offset + kBuckets, 0u);
         for (std::int64_t i = 0; i < n; ++i) ++offset[(src_keys[i] >> shift) & (kBuckets - 1)];
@@ -73,6 +76,23 @@ void sort_bucket(std::uint64_t* keys, std::int32_t* values, std::uint64_t* out_k
     if (src_keys != out_keys) {
         std::copy(src_keys, src_keys + n, out_keys);
         std::copy(src_values, src_values + n, out_values);
+    }
+    if (low == 0 || (differ & ((std::uint64_t{1} << low) - 1)) == 0) return;
+    // Runs of keys equal in bits [low, 64): sorted over the bits below.
+    const std::uint64_t low_mask = (std::uint64_t{1} << low) - 1;
+    for (std::int64_t begin = 0; begin < n;) {
+        std::int64_t end = begin + 1;
+        const std::uint64_t prefix = out_keys[begin] >> low;
+        while (end < n && (out_keys[end] >> low) == prefix) ++end;
+        const std::int64_t run = end - begin;
+        if (run > kInsertionMax) {
+            std::copy(out_keys + begin, out_keys + end, keys + begin);
+            std::copy(out_values + begin, out_values + end, values + begin);
+            sort_bucket(keys + begin, values + begin, out_keys + begin, out_values + begin, run, low);
+        } else if (run > 1) {
+            insertion_sort(out_keys + begin, out_values + begin, run, low_mask);
+        }
+        begin = end;
     }
 }
 

@@ -1,7 +1,8 @@
 // Stage 2: a parallel, stable radix sort of 64-bit keys with 32-bit values: one MSD pass over the top 12
 // varying bits scatters the keys into up to 4096 buckets, then each bucket, most of them small enough for
-// the cache, is sorted on its own by LSD passes of 8 bits (those where its keys differ) or by insertion.
-// Two passes over the whole array instead of one per 12 bits (5 for 60-bit Morton codes).
+// the cache, is sorted on its own: LSD passes of 8 bits over its top 16 varying bits, then each run of keys
+// still equal, short ones by insertion and long ones the same way again over the bits below. Two passes over
+// the whole array instead of one per 12 bits (5 for 60-bit Morton codes), and about two per bucket.
 //
 // Hand-written because no library serves here: the C++ standard library has no radix sort and its
 // parallel algorithms need TBB with libstdc++; CUB (which the CUDA backend uses) runs only on the GPU.
