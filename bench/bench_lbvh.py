@@ -7,8 +7,8 @@ Medians of 5 builds after a warm-up, at 1 and 2 threads; Mtris/s per stage. A bu
 that the trace copy (the layout ray queries read) is made from on the first ray query: each timed build is followed
 by one query, so that the trace copy is timed too, and totals are given without it (the build) and with it (build and
 first query's set-up). Embree's Morton (its fastest) and binned SAH builds (bench/embree_builds.py) take turns with
-ours at 2 threads, round by round, so that the machine's drifting speed moves both alike; the ratio is the median of
-the rounds' ratios. About a minute on 2 cores.
+ours at 2 threads, round by round, so that the machine's drifting speed moves both alike, each turn a warm-up build
+and a timed one; the ratio is the median of the rounds' ratios. About a minute on 2 cores.
 Usage: python bench/bench_lbvh.py [--repeats 5]
 """
 
@@ -48,10 +48,11 @@ def stage_medians(mesh, threads: int, repeats: int) -> tuple[dict, trbvh.Bvh]:
 
 
 def against_embree(mesh, repeats: int) -> dict:
-    """Our 2-thread build (with and without the trace copy) and Embree's Morton and binned builds, taking turns."""
+    """Our 2-thread build (with and without the trace copy) and Embree's Morton and binned builds, taking turns.
+    Each turn is a warm-up build and a timed one, for Embree (embree_build_ms) and for us alike."""
     ours, ours_traced, morton, binned, ratio = [], [], [], [], []
-    build_and_trace_copy(mesh, 2)
     for _ in range(repeats):
+        build_and_trace_copy(mesh, 2)
         times, _ = build_and_trace_copy(mesh, 2)
         ours.append(times["build"])
         ours_traced.append(times["build"] + times["trace_copy"])
@@ -95,7 +96,8 @@ def main() -> None:
                                                                   "+ trace copy ms"], stage_rows)
             + "\n\nSAH cost (Eq. 1, Ci = 1.2, Ct = 1) of the LBVH with the Eq. 2 collapse, beside Embree's binned "
             "builder (figures from ../shared/scenes/README.md); build times at 2 threads, Embree's Morton and binned "
-            "builds (rtcCommitScene) taking turns with ours in each round, medians; ratio: the median of the rounds' "
+            "builds (rtcCommitScene) taking turns with ours in each round, each turn a warm-up build and a timed one, "
+            "medians; ratio: the median of the rounds' "
             "LBVH build / Embree Morton.\n\n"
             + table(["scene", "triangles", "LBVH SAH", "Embree binned SAH", "SAH ratio", "Embree Morton ms",
                      "Embree binned ms", "LBVH build ms", "LBVH + trace copy ms", "LBVH / Embree Morton"], sah_rows))
