@@ -5,8 +5,8 @@
 # if time is left, `trbvh bench --device cuda` on two scenes. Expects the scenes in .scenes and, for test packages
 # the machine lacks, wheels in .whl/test (installed into /tmp/site, which PYTHONPATH must name). Logs and reports
 # go to $OUT (default bench/out/device).
-#   bash bench/device_run.sh [seconds]   (the budget, default 560; under 450 a shorter run: fewer rays, no
-#                                          bench_cuda experiments)
+#   bash bench/device_run.sh [seconds]   (the budget, default 560; under 450 a shorter run: the GPU tests first,
+#                                          bench_cuda without experiments, fewer rays, no CLI run)
 set -u
 OUT=${OUT:-bench/out/device}
 BUDGET=${1:-560}
@@ -53,21 +53,28 @@ OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p
     --ignore=tests/test_gpu_trace.py --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py \
     --ignore=tests/test_cuda_inputs.py --ignore=tests/test_cuda_availability.py >"$OUT/tests_rest.log" 2>&1 &
 rest=$!
+GPU_TESTS=(tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py
+           tests/test_cuda_availability.py)
 if ((BUDGET >= 450)); then
-    rays=4194304 cuda_cap=120 cuda_args=()
-else
-    rays=1048576 cuda_cap=25 cuda_args=(--skip-experiments)
+    step $((BUDGET * 3 / 10)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 4194304
+    cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
+    OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 120)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
+        "${GPU_TESTS[@]}"
+    step 120 bench_cuda python3 bench/bench_cuda.py
+    cp bench/out/cuda.md "$OUT/" 2>/dev/null
+else  # short: correctness first, then the build benchmark, then ray throughput with fewer rays
+    OMP_NUM_THREADS=8 step 90 tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs "${GPU_TESTS[@]}"
+    step 100 bench_cuda python3 bench/bench_cuda.py --skip-experiments --repeats 10
+    cp bench/out/cuda.md "$OUT/" 2>/dev/null
+    step $((BUDGET - SECONDS - 15)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays 1048576 --repeats 5 \
+        --check 20000
+    cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
 fi
-step $((BUDGET * 3 / 10)) bench_gpu_trace python3 bench/bench_gpu_trace.py --rays $rays
-cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
-OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - cuda_cap)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
-    tests/test_gpu_trace.py tests/test_gpu_trace_api.py tests/test_cuda_build.py tests/test_cuda_inputs.py \
-    tests/test_cuda_availability.py
-step $cuda_cap bench_cuda python3 bench/bench_cuda.py "${cuda_args[@]}"
-cp bench/out/cuda.md "$OUT/" 2>/dev/null
 wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
 tail -5 "$OUT/tests_rest.log" | tee -a "$LOG"
-step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
-    .scenes/sibenik.obj .scenes/dragon.ply.gz
+if ((BUDGET >= 450)); then
+    step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
+        .scenes/sibenik.obj .scenes/dragon.ply.gz
+fi
 echo "=== finished at ${SECONDS}s" | tee -a "$LOG"
