@@ -14,7 +14,7 @@ import trbvh
 from common import EMBREE_BINNED_SAH, available_scenes, load, median_stages, table, write_report
 from embree_builds import embree_build_ms
 
-LBVH_STAGES = ["references", "morton", "sort", "hierarchy", "fit"]
+LBVH_STAGES = ["references", "morton", "sort", "subtrees", "top"]
 PAPER_DRAGON = {"lbvh": 70.00, "trbvh": 60.41, "sweep": 56.74}  # Table 3
 
 
@@ -101,7 +101,7 @@ def main() -> None:
     meshes = {name: load(name) for name in ["demo"] + available_scenes()}
     stages, sah, total = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
-            "(LBVH stages: references, Morton codes, sort, hierarchy, fit). TRBVH = LBVH + 3 rounds of n = 7 "
+            "(LBVH stages: references, Morton codes, sort, hierarchy and fit by subtrees, top of the tree). TRBVH = LBVH + 3 rounds of n = 7 "
             "treelets with γ = 7 doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
             "the mesh copy a Bvh keeps included); the trace copy (the ray-query layout) is made on the first query "
             "and timed in the LBVH report.\n\n" + stages)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import trbvh
+from trbvh import _core
 from bvh_checks import assert_valid_bvh, sah_cost_float64
 from conftest import load_scene, random_mesh
 
@@ -136,3 +137,22 @@ def test_subtree_pass_equals_the_intermediate_tree_on_repeated_keys_and_a_collap
 def test_subtree_pass_equals_the_intermediate_tree_on_each_shared_scene(scene):
     name, mesh = scene
     _same_arrays(build_lbvh(mesh.vertices, mesh.faces), trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0))
+
+
+@pytest.mark.parametrize("n,grid", [(2, 0), (3, 0), (5000, 0), (20_000, 0), (20_000, 6)])
+def test_cpu_tree_is_karras_2012s_tree(n, grid):
+    """The CPU builds the tree by subtrees (a Cartesian tree of the adjacent keys' δ); the CUDA backend searches
+    node by node as Karras 2012 does. The intermediate tree (no treelet rounds) must be the same, id for id,
+    also with repeated keys (triangles snapped to a coarse grid)."""
+    v, f = random_mesh(n, seed=n + grid)
+    if grid:
+        v = np.round(v * grid) / grid
+    tri = v[f]
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    centroid2 = (lo + hi).astype(np.float32)
+    codes = _core.morton_codes(centroid2, centroid2.min(axis=0), centroid2.max(axis=0))
+    order = np.argsort(codes, kind="stable")
+    left, right = _core.karras_children(codes[order])
+    tree = _core.optimized_tree(v, f, rounds=0, threads=2)
+    np.testing.assert_array_equal(tree["left"], left)
+    np.testing.assert_array_equal(tree["right"], right)

@@ -7,6 +7,7 @@
 
 #include "bindings.hpp"
 #include "cpu/radix_sort.hpp"
+#include "trbvh/core/karras_hierarchy.hpp"
 #include "trbvh/core/morton.hpp"
 
 namespace py = pybind11;
@@ -30,6 +31,22 @@ void bind_core_math(py::module_& m) {
         },
         py::arg("points"), py::arg("lo"), py::arg("hi"),
         "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1).");
+    m.def(
+        "karras_children",
+        [](const py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>& sorted_keys) {
+            if (sorted_keys.ndim() != 1) throw std::invalid_argument("sorted_keys: expected a 1-D array");
+            const std::int64_t m = sorted_keys.shape(0);
+            const std::int64_t internal = m > 0 ? m - 1 : 0;
+            py::array_t<std::int32_t> left(internal), right(internal);
+            for (std::int64_t i = 0; i < internal; ++i) {
+                const KarrasNode node = karras_internal_node(sorted_keys.data(), m, i);
+                left.mutable_data()[i] = node.left;
+                right.mutable_data()[i] = node.right;
+            }
+            return py::make_tuple(left, right);
+        },
+        py::arg("sorted_keys"),
+        "Children of every internal node by Karras 2012's node by node search (the CUDA backend's), leaves from m-1.");
     m.def(
         "radix_sort_pairs",
         [](const py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>& keys,

@@ -1,7 +1,5 @@
 #include "cpu/lbvh_builder.hpp"
 
-#include "cpu/bottom_up_fit.hpp"
-#include "cpu/lbvh_hierarchy.hpp"
 #include "cpu/lbvh_subtrees.hpp"
 #include "cpu/morton_codes.hpp"
 #include "cpu/radix_sort.hpp"
@@ -27,10 +25,7 @@ void build_lbvh_tree(const References& refs, const BuildConfig& config, int thre
                      StageTimer& timer) {
     NoInitVector<std::int32_t> order;
     const NoInitVector<std::uint64_t> codes = sorted_morton_codes(refs, threads, order, timer);
-    lbvh_hierarchy(codes, order, tree, threads);
-    timer.lap("hierarchy");
-    bottom_up_fit(tree, refs, config.sah, threads);
-    timer.lap("fit");
+    lbvh_tree(codes, order, refs, config.sah, tree, threads, timer);
 }
 
 void build_lbvh(const References& refs, const BuildConfig& config, int threads, Bvh& out, StageTimer& timer) {

@@ -1,7 +1,7 @@
 // The LBVH of Karras 2012 as the paper builds it (§3.1, Fig. 3): Morton codes, sort, hierarchy and the
-// bottom-up fit of boxes, N(n) and C(n), then the leaf collapse. Two ways to the same tree: as an
-// intermediate tree for the treelet rounds to restructure (the collapse left to the caller), and, for the
-// plain LBVH, straight to the final BVH by subtrees (lbvh_subtrees.hpp).
+// bottom-up fit of boxes, N(n) and C(n), then the leaf collapse; hierarchy and fit go by subtrees
+// (lbvh_subtrees.hpp). Two ways to the same tree: as an intermediate tree for the treelet rounds to
+// restructure (the collapse left to the caller), and, for the plain LBVH, straight to the final BVH.
 #pragma once
 
 #include "cpu/binary_tree.hpp"
@@ -11,7 +11,7 @@
 
 namespace trbvh::cpu {
 
-/// The intermediate tree, every node fitted: stages morton, sort, hierarchy, fit.
+/// The intermediate tree, every node fitted: stages morton, sort, subtrees, top.
 void build_lbvh_tree(const References& refs, const BuildConfig& config, int threads, BinaryTree& tree,
                      StageTimer& timer);
 

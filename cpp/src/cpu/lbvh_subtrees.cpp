@@ -69,9 +69,10 @@ inline int adjacent_delta(const std::uint64_t* keys, std::int32_t i) {
     return x != 0 ? clz64(x) : 64 + clz32(static_cast<std::uint32_t>(i) ^ static_cast<std::uint32_t>(i + 1));
 }
 
-/// A subtree over the leaves [first, last] below the top of the tree.
+/// A subtree over the leaves [first, last] below the top of the tree, its root's id in Karras numbering
+/// (binary_tree.hpp) beside it.
 struct Subtree {
-    std::int32_t first, last;
+    std::int32_t first, last, root_id;
     Fit fit;
     std::int32_t kept;  ///< references it holds after repeats are merged
     std::int32_t node_offset = -1, prim_offset = 0;  ///< where it lands in the final BVH; -1: under a collapsed node
@@ -79,10 +80,51 @@ struct Subtree {
 
 /// A node over at least kSubtreeLeaves leaves. A child is a top node (its index, >= 0) or a subtree (~index).
 struct TopNode {
-    std::int32_t first, last;
+    std::int32_t first, last, id;
     std::int32_t child[2];
     Fit fit;
 };
+
+/// The top of the tree, from the root down to the subtrees: top nodes in pre-order, subtrees left to right.
+struct TopPart {
+    std::vector<TopNode> top;
+    std::vector<Subtree> subtrees;
+
+    const Fit& fit_of(std::int32_t ref) const {
+        return ref >= 0 ? top[static_cast<std::size_t>(ref)].fit : subtrees[static_cast<std::size_t>(~ref)].fit;
+    }
+    std::int32_t id_of(std::int32_t ref) const {
+        return ref >= 0 ? top[static_cast<std::size_t>(ref)].id : subtrees[static_cast<std::size_t>(~ref)].root_id;
+    }
+};
+
+/// Splits the tree over the m sorted keys from the root down until the nodes have fewer than
+/// kSubtreeLeaves leaves. A node's id follows Karras numbering: a left child's is its last leaf, a right
+/// child's its first, a leaf's m-1 plus its position.
+TopPart split_top(const std::uint64_t* keys, std::int32_t m) {
+    TopPart part;
+    struct Pending {
+        std::int32_t first, last, id, parent, side;
+    };
+    std::vector<Pending> pending{{0, m - 1, 0, -1, 0}};
+    while (!pending.empty()) {
+        const Pending p = pending.back();
+        pending.pop_back();
+        std::int32_t ref;
+        if (p.last - p.first + 1 < kSubtreeLeaves) {
+            ref = ~static_cast<std::int32_t>(part.subtrees.size());
+            part.subtrees.push_back({p.first, p.last, p.first == p.last ? m - 1 + p.first : p.id, {}, 0});
+        } else {
+            ref = static_cast<std::int32_t>(part.top.size());
+            part.top.push_back({p.first, p.last, p.id, {0, 0}, {}});
+            const std::int32_t s = radix_split(keys, p.first, p.last);
+            pending.push_back({s + 1, p.last, s + 1, ref, 1});
+            pending.push_back({p.first, s, s, ref, 0});
+        }
+        if (p.parent >= 0) part.top[static_cast<std::size_t>(p.parent)].child[p.side] = ref;
+    }
+    return part;
+}
 
 /// The final nodes before they move to their place: a subtree over [first, last] emits its nodes from
 /// 2·first on (it has at most 2·(last-first)+1) with child ids relative to its root, and its references
@@ -100,7 +142,9 @@ struct Workspace {
     static constexpr std::int32_t kInner = kSubtreeLeaves;
     std::vector<Fit> fit = std::vector<Fit>(2 * kSubtreeLeaves);
     std::vector<std::int32_t> left = std::vector<std::int32_t>(kSubtreeLeaves),
-                              right = std::vector<std::int32_t>(kSubtreeLeaves);
+                              right = std::vector<std::int32_t>(kSubtreeLeaves),
+                              lo = std::vector<std::int32_t>(kSubtreeLeaves),  ///< an internal node's first leaf
+                              id = std::vector<std::int32_t>(kSubtreeLeaves);  ///< an internal node's Karras id
     /// The right spine of the tree built so far: its internal nodes and their δ.
     std::vector<std::int32_t> spine = std::vector<std::int32_t>(kSubtreeLeaves),
                               spine_delta = std::vector<std::int32_t>(kSubtreeLeaves);
@@ -126,6 +170,42 @@ inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
     return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
 }
 
+/// Builds the subtree over the n keys from `first` on (leaf fits already in the workspace) and fits it (Eq. 2);
+/// returns its root. A node's split is the one of least δ in its range, so the tree is the Cartesian tree of the
+/// adjacent keys' δ, built left to right with a stack (the right spine, δ rising to the top): a node leaves the
+/// spine, complete and fitted, when a split of lower δ comes, which takes it as its left child.
+/// attach(node, first, last, as_left) is called when a complete node (leaf or internal, its leaves [first,
+/// last] within the subtree) gets its parent; the root gets none.
+template <class Attach>
+std::int32_t build_cartesian(const std::uint64_t* keys, std::int32_t first, std::int32_t n, const SahParams& sah,
+                             Workspace& ws, Attach&& attach) {
+    constexpr std::int32_t kInner = Workspace::kInner;
+    Fit* fit = ws.fit.data();
+    std::int32_t done = 0, done_lo = 0;  // the complete subtree that ends at the current leaf, and its first leaf
+    std::int32_t height = 0;
+    auto close = [&](std::int32_t last) {  // the spine's top takes `done` as its right child
+        const std::int32_t p = ws.spine[--height];
+        attach(done, done_lo, last, false);
+        ws.right[p] = done;
+        fit[kInner + p] = fit_parent(fit[ws.left[p]], fit[done], sah);
+        done = kInner + p;
+        done_lo = ws.lo[p];
+    };
+    for (std::int32_t i = 0; i + 1 < n; ++i) {
+        const int d = adjacent_delta(keys, first + i);
+        while (height > 0 && ws.spine_delta[height - 1] > d) close(i);
+        attach(done, done_lo, i, true);
+        ws.left[i] = done;
+        ws.lo[i] = done_lo;
+        ws.spine[height] = i;
+        ws.spine_delta[height++] = d;
+        done = i + 1;
+        done_lo = i + 1;
+    }
+    while (height > 0) close(n - 1);
+    return done;
+}
+
 /// Builds subtree `t` from its keys and fits it (Eq. 2), then emits it in pre-order with its leaves'
 /// references sorted and repeats merged, as leaf_collapse does.
 void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* sorted_refs, const References& refs,
@@ -137,33 +217,9 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
         ws.fit[k] = fit_leaf(refs.box[r], sah);
         staged.slots[first + k] = refs.prim[r];
     }
-    // A node's split is the one of least δ in its range, so the tree is the Cartesian tree of the adjacent
-    // keys' δ, built left to right with a stack (the right spine, δ rising to the top): a node leaves the
-    // spine, complete and fitted, when a split of lower δ comes, which takes it as its left child.
+    const std::int32_t root = build_cartesian(keys, first, n, sah, ws, [](std::int32_t, std::int32_t, std::int32_t, bool) {});
+    const Fit* fit = ws.fit.data();
     constexpr std::int32_t kInner = Workspace::kInner;
-    Fit* fit = ws.fit.data();
-    std::int32_t done = 0;  // the complete subtree that ends at the current leaf
-    std::int32_t height = 0;
-    for (std::int32_t i = 0; i + 1 < n; ++i) {
-        const int d = adjacent_delta(keys, first + i);
-        while (height > 0 && ws.spine_delta[height - 1] > d) {
-            const std::int32_t p = ws.spine[--height];
-            ws.right[p] = done;
-            fit[kInner + p] = fit_parent(fit[ws.left[p]], fit[done], sah);
-            done = kInner + p;
-        }
-        ws.left[i] = done;
-        ws.spine[height] = i;
-        ws.spine_delta[height++] = d;
-        done = i + 1;
-    }
-    while (height > 0) {
-        const std::int32_t p = ws.spine[--height];
-        ws.right[p] = done;
-        fit[kInner + p] = fit_parent(fit[ws.left[p]], fit[done], sah);
-        done = kInner + p;
-    }
-    const std::int32_t root = done;
     t.fit = fit[root];
 
     // Pre-order: a left child follows its parent, a right child the left child's subtree; `q` runs over the
@@ -200,6 +256,52 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
     t.kept = q - first;
 }
 
+/// Writes one fitted node of the intermediate tree at its id (Eq. 2's N(n), C(n) and final size with it).
+void write_tree_node(BinaryTree& tree, std::int32_t id, const Fit& fit) {
+    tree.box[id] = fit.box;
+    tree.area[id] = fit.box.half_area();
+    tree.count[id] = fit.count;
+    tree.cost[id] = fit.cost;
+    tree.final_size[id] = fit.final_size;
+}
+
+/// Links internal node `id` to its children.
+void link_tree_node(BinaryTree& tree, std::int32_t id, std::int32_t left, std::int32_t right) {
+    tree.left[id] = left;
+    tree.right[id] = right;
+    tree.parent[left] = id;
+    tree.parent[right] = id;
+}
+
+/// Builds and fits subtree `t` into the intermediate tree, every node at its Karras id, as Karras 2012's node
+/// by node search (core/karras_hierarchy.hpp, which the CUDA backend runs) and bottom_up_fit give.
+void build_tree_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* sorted_refs, const References& refs,
+                        const SahParams& sah, BinaryTree& tree, Workspace& ws) {
+    constexpr std::int32_t kInner = Workspace::kInner;
+    const std::int32_t first = t.first, n = t.last - t.first + 1, leaf_base = tree.num_internal() + first;
+    for (std::int32_t k = 0; k < n; ++k) {
+        if (k + kPrefetchLeaves < n) __builtin_prefetch(&refs.box[sorted_refs[first + k + kPrefetchLeaves]]);
+        const std::int32_t r = sorted_refs[first + k];
+        ws.fit[k] = fit_leaf(refs.box[r], sah);
+        tree.leaf_ref[first + k] = r;
+        write_tree_node(tree, leaf_base + k, ws.fit[k]);
+    }
+    const auto id_of = [&](std::int32_t node) { return node < kInner ? leaf_base + node : ws.id[node - kInner]; };
+    const auto place = [&](std::int32_t node, std::int32_t id) {
+        const std::int32_t s = node - kInner;
+        ws.id[s] = id;
+        write_tree_node(tree, id, ws.fit[node]);
+        link_tree_node(tree, id, id_of(ws.left[s]), id_of(ws.right[s]));
+    };
+    // An internal node's id is known once it has its parent: its last leaf as a left child, its first as a right.
+    const std::int32_t root = build_cartesian(
+        keys, first, n, sah, ws, [&](std::int32_t node, std::int32_t lo, std::int32_t hi, bool as_left) {
+            if (node >= kInner) place(node, first + (as_left ? hi : lo));
+        });
+    if (root >= kInner) place(root, t.root_id);
+    t.fit = ws.fit[root];
+}
+
 /// The triangle ids under a collapsed top node, sorted with repeats merged.
 std::vector<std::int32_t> collapsed_ids(const TopNode& node, const std::int32_t* sorted_refs, const References& refs) {
     std::vector<std::int32_t> ids;
@@ -228,29 +330,9 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     }
     const std::uint64_t* keys = sorted_codes.data();
 
-    // The top of the tree, from the root down to the subtrees, in pre-order; subtrees left to right.
-    std::vector<TopNode> top;
-    std::vector<Subtree> subtrees;
-    struct Pending {
-        std::int32_t first, last, parent, side;
-    };
-    std::vector<Pending> pending{{0, m - 1, -1, 0}};
-    while (!pending.empty()) {
-        const Pending p = pending.back();
-        pending.pop_back();
-        std::int32_t ref;
-        if (p.last - p.first + 1 < kSubtreeLeaves) {
-            ref = ~static_cast<std::int32_t>(subtrees.size());
-            subtrees.push_back({p.first, p.last, {}, 0});
-        } else {
-            ref = static_cast<std::int32_t>(top.size());
-            top.push_back({p.first, p.last, {0, 0}, {}});
-            const std::int32_t s = radix_split(keys, p.first, p.last);
-            pending.push_back({s + 1, p.last, ref, 1});
-            pending.push_back({p.first, s, ref, 0});
-        }
-        if (p.parent >= 0) top[static_cast<std::size_t>(p.parent)].child[p.side] = ref;
-    }
+    TopPart part = split_top(keys, m);
+    std::vector<TopNode>& top = part.top;
+    std::vector<Subtree>& subtrees = part.subtrees;
 
     Staged staged;
     const std::size_t max_nodes = static_cast<std::size_t>(2 * m - 1);
@@ -271,9 +353,7 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     timer.lap("subtrees");
 
     // Fit the top children first, then place it: pre-order indices and reference offsets, left to right.
-    auto fit_of = [&](std::int32_t ref) -> const Fit& {
-        return ref >= 0 ? top[static_cast<std::size_t>(ref)].fit : subtrees[static_cast<std::size_t>(~ref)].fit;
-    };
+    auto fit_of = [&](std::int32_t ref) -> const Fit& { return part.fit_of(ref); };
     for (auto it = top.rbegin(); it != top.rend(); ++it) it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
     const std::int32_t num_final = top.empty() ? subtrees[0].fit.final_size : top[0].fit.final_size;
     out.box.resize(static_cast<std::size_t>(num_final));
@@ -347,6 +427,34 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
         for (const CollapsedTop& c : collapsed) std::copy(c.ids.begin(), c.ids.end(), out.prim_ids.begin() + c.prim_offset);
     else
         out.prim_ids = std::move(staged.slots);
+    timer.lap("top");
+}
+
+void lbvh_tree(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
+               const References& refs, const SahParams& sah, BinaryTree& tree, int threads, StageTimer& timer) {
+    const std::int32_t m = static_cast<std::int32_t>(sorted_codes.size());
+    tree.resize(m);
+    if (m == 0) {
+        timer.lap("subtrees");
+        timer.lap("top");
+        return;
+    }
+    TopPart part = split_top(sorted_codes.data(), m);
+    const std::int64_t num_subtrees = static_cast<std::int64_t>(part.subtrees.size());
+#pragma omp parallel num_threads(threads)
+    {
+        Workspace ws;
+#pragma omp for schedule(dynamic, 1)
+        for (std::int64_t i = 0; i < num_subtrees; ++i)
+            build_tree_subtree(part.subtrees[i], sorted_codes.data(), sorted_refs.data(), refs, sah, tree, ws);
+    }
+    timer.lap("subtrees");
+    for (auto it = part.top.rbegin(); it != part.top.rend(); ++it) {
+        it->fit = fit_parent(part.fit_of(it->child[0]), part.fit_of(it->child[1]), sah);
+        write_tree_node(tree, it->id, it->fit);
+        link_tree_node(tree, it->id, part.id_of(it->child[0]), part.id_of(it->child[1]));
+    }
+    tree.range_numbered = true;
     timer.lap("top");
 }
 

@@ -27,4 +27,11 @@ namespace trbvh::cpu {
 void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
                    const References& refs, const SahParams& sah, Bvh& out, int threads, StageTimer& timer);
 
+/// The same subtrees built and fitted into the intermediate tree instead, for the treelet rounds: every node at
+/// its id in Karras numbering, with box, area, N, C and final size, as Karras 2012's node by node search
+/// (core/karras_hierarchy.hpp) and bottom_up_fit give.
+/// Laps "subtrees" and "top".
+void lbvh_tree(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
+               const References& refs, const SahParams& sah, BinaryTree& tree, int threads, StageTimer& timer);
+
 }  // namespace trbvh::cpu
