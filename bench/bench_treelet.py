@@ -32,7 +32,8 @@ def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict, di
             total[name, builder] = stages["total"]
             lbvh_ms = sum(stages.get(s, 0.0) for s in LBVH_STAGES)
             rows.append([name, f"{mesh.num_triangles:,}", builder, f"{bvh.sah_cost():.2f}", f"{lbvh_ms:.1f}",
-                         f"{stages.get('optimize', 0.0):.1f}", f"{stages['collapse']:.1f}",
+                         f"{stages.get('optimize', 0.0):.1f}",
+                         f"{stages['collapse']:.1f}" if "collapse" in stages else "in LBVH stages",
                          f"{stages['total']:.1f}"])
     header = ["scene", "triangles", "builder", "SAH", "LBVH stages ms", "optimize ms", "collapse ms", "total ms"]
     return table(header, rows), sah, total
@@ -101,8 +102,8 @@ def main() -> None:
     meshes = {name: load(name) for name in ["demo"] + available_scenes()}
     stages, sah, total = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
-            "(LBVH stages: references, Morton codes, sort, hierarchy and fit by subtrees, top of the tree). TRBVH = LBVH + 3 rounds of n = 7 "
-            "treelets with γ = 7 doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
+            "(LBVH stages: references, Morton codes, sort, hierarchy and fit by subtrees, top of the tree; the plain "
+            "LBVH collapses its subtrees in those stages too). TRBVH = LBVH + 3 rounds of n = 7 treelets with γ = 7 doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
             "the mesh copy a Bvh keeps included); the trace copy (the ray-query layout) is made on the first query "
             "and timed in the LBVH report.\n\n" + stages)
     if "dragon" in meshes:
