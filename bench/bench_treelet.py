@@ -103,7 +103,8 @@ def main() -> None:
     stages, sah, total = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
             "(LBVH stages: references, Morton codes, sort, hierarchy and fit by subtrees, top of the tree; the plain "
-            "LBVH collapses its subtrees in those stages too). TRBVH = LBVH + 3 rounds of n = 7 treelets with γ = 7 doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
+            "LBVH collapses its subtrees in those stages too). TRBVH = LBVH + 3 rounds of n = 7 treelets with γ = 7 "
+            "doubled per round + Eq. 2 collapse. The total is the build's stages (validation and "
             "the mesh copy a Bvh keeps included); the trace copy (the ray-query layout) is made on the first query "
             "and timed in the LBVH report.\n\n" + stages)
     if "dragon" in meshes:

@@ -131,12 +131,14 @@ def test_subtree_pass_equals_the_intermediate_tree_on_repeated_keys_and_a_collap
     for vertices, faces in [(v, f), (copies_v, copies_f)]:
         for ci, ct in [(1.2, 1.0), (0.01, 1.0), (1.2, 50.0)]:
             kw = dict(ci=ci, ct=ct, threads=2)
-            _same_arrays(build_lbvh(vertices, faces, **kw), trbvh.build(vertices, faces, builder="trbvh", rounds=0, **kw))
+            other_road = trbvh.build(vertices, faces, builder="trbvh", rounds=0, **kw)
+            _same_arrays(build_lbvh(vertices, faces, **kw), other_road)
 
 
 def test_subtree_pass_equals_the_intermediate_tree_on_each_shared_scene(scene):
     name, mesh = scene
-    _same_arrays(build_lbvh(mesh.vertices, mesh.faces), trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0))
+    other_road = trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0)
+    _same_arrays(build_lbvh(mesh.vertices, mesh.faces), other_road)
 
 
 @pytest.mark.parametrize("n,grid", [(2, 0), (3, 0), (5000, 0), (20_000, 0), (20_000, 6)])

@@ -10,7 +10,7 @@ namespace trbvh::cpu {
 namespace {
 
 /// Subtrees over fewer leaves than this are built, fitted and emitted by one thread each: their nodes
-/// (about 70 bytes a leaf) stay in a core's L2 cache.
+/// (about 110 bytes a leaf in the workspace) stay in a core's L2 cache.
 constexpr std::int32_t kSubtreeLeaves = 4096;
 
 /// Leaves ahead whose reference box is prefetched: the boxes are read in sorted order, scattered in memory.
@@ -24,7 +24,9 @@ struct Fit {
     std::int32_t final_size;
 };
 
-inline Fit fit_leaf(const Aabb& box, const SahParams& sah) { return {box, collapsed_cost(sah, box.half_area(), 1), 1, 1}; }
+inline Fit fit_leaf(const Aabb& box, const SahParams& sah) {
+    return {box, collapsed_cost(sah, box.half_area(), 1), 1, 1};
+}
 
 /// Eq. 2 for an internal node over `l` and `r`; ties go to the leaf, as refit_cost has it.
 inline Fit fit_parent(const Fit& l, const Fit& r, const SahParams& sah) {
@@ -217,7 +219,8 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
         ws.fit[k] = fit_leaf(refs.box[r], sah);
         staged.slots[first + k] = refs.prim[r];
     }
-    const std::int32_t root = build_cartesian(keys, first, n, sah, ws, [](std::int32_t, std::int32_t, std::int32_t, bool) {});
+    const auto no_ids = [](std::int32_t, std::int32_t, std::int32_t, bool) {};  // the final BVH numbers its own
+    const std::int32_t root = build_cartesian(keys, first, n, sah, ws, no_ids);
     const Fit* fit = ws.fit.data();
     constexpr std::int32_t kInner = Workspace::kInner;
     t.fit = fit[root];
@@ -354,7 +357,8 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
 
     // Fit the top children first, then place it: pre-order indices and reference offsets, left to right.
     auto fit_of = [&](std::int32_t ref) -> const Fit& { return part.fit_of(ref); };
-    for (auto it = top.rbegin(); it != top.rend(); ++it) it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
+    for (auto it = top.rbegin(); it != top.rend(); ++it)
+        it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
     const std::int32_t num_final = top.empty() ? subtrees[0].fit.final_size : top[0].fit.final_size;
     out.box.resize(static_cast<std::size_t>(num_final));
     out.left.resize(static_cast<std::size_t>(num_final));
@@ -424,7 +428,8 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
                       out.prim_ids.begin() + t.prim_offset);
     }
     if (moved)
-        for (const CollapsedTop& c : collapsed) std::copy(c.ids.begin(), c.ids.end(), out.prim_ids.begin() + c.prim_offset);
+        for (const CollapsedTop& c : collapsed)
+            std::copy(c.ids.begin(), c.ids.end(), out.prim_ids.begin() + c.prim_offset);
     else
         out.prim_ids = std::move(staged.slots);
     timer.lap("top");
