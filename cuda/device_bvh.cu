@@ -32,11 +32,7 @@ void DeviceBvh::download(float* bounds, std::int32_t* left_out, std::int32_t* ri
 
 Bvh DeviceBvh::to_host() const {
     Bvh out;
-    out.box.resize(num_nodes);
-    out.left.resize(num_nodes);
-    out.right.resize(num_nodes);
-    out.prim_start.resize(num_nodes);
-    out.prim_count.resize(num_nodes);
+    out.resize_nodes(num_nodes);
     out.prim_ids.resize(num_references);
     download(reinterpret_cast<float*>(out.box.data()), out.left.data(), out.right.data(), out.prim_start.data(),
              out.prim_count.data(), out.prim_ids.data());

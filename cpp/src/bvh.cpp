@@ -4,6 +4,14 @@
 
 namespace trbvh {
 
+void Bvh::resize_nodes(std::size_t n) {
+    box.resize(n);
+    left.resize(n);
+    right.resize(n);
+    prim_start.resize(n);
+    prim_count.resize(n);
+}
+
 std::size_t Bvh::num_leaves() const {
     return static_cast<std::size_t>(std::count(left.begin(), left.end(), -1));
 }

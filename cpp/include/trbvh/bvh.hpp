@@ -57,6 +57,8 @@ struct Bvh {
     double trace_copy_ms() const;
 
     std::size_t num_nodes() const { return box.size(); }
+    /// Sizes box, left, right, prim_start and prim_count for n nodes, new elements unset.
+    void resize_nodes(std::size_t n);
     bool is_leaf(std::int32_t node) const { return left[node] < 0; }
     std::size_t num_leaves() const;
     int depth() const;  ///< edges on the longest root-to-leaf path (0 for a single leaf or none)

@@ -19,11 +19,9 @@ void refit_final_sizes(BinaryTree& tree, const SahParams& sah, int threads);
 /// the leaf, as subtree_cost and prefers_leaf have it).
 inline void refit_cost(BinaryTree& tree, std::int32_t node, const SahParams& sah) {
     const std::int32_t l = tree.left[node], r = tree.right[node];
-    const float leaf = collapsed_cost(sah, tree.area[node], tree.count[node]);
-    const float inner = internal_cost(sah, tree.area[node], tree.cost[l], tree.cost[r]);
-    const bool as_leaf = leaf <= inner;
-    tree.cost[node] = as_leaf ? leaf : inner;
-    tree.final_size[node] = as_leaf ? 1 : 1 + tree.final_size[l] + tree.final_size[r];
+    const SubtreeCost c = subtree_choice(sah, tree.area[node], tree.count[node], tree.cost[l], tree.cost[r]);
+    tree.cost[node] = c.cost;
+    tree.final_size[node] = c.as_leaf ? 1 : 1 + tree.final_size[l] + tree.final_size[r];
 }
 
 /// Recomputes box, area, N, C and the final size of internal node `node` from its two children.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "cpu/leaf_collapse.hpp"
 #include "trbvh/core/hd.hpp"
 
 namespace trbvh::cpu {
@@ -28,17 +29,14 @@ inline Fit fit_leaf(const Aabb& box, const SahParams& sah) {
     return {box, collapsed_cost(sah, box.half_area(), 1), 1, 1};
 }
 
-/// Eq. 2 for an internal node over `l` and `r`; ties go to the leaf, as refit_cost has it.
+/// Eq. 2 for an internal node over `l` and `r`, as refit_node has it.
 inline Fit fit_parent(const Fit& l, const Fit& r, const SahParams& sah) {
     Fit f;
     f.box = merge(l.box, r.box);
-    const float area = f.box.half_area();
     f.count = l.count + r.count;
-    const float leaf = collapsed_cost(sah, area, f.count);
-    const float inner = internal_cost(sah, area, l.cost, r.cost);
-    const bool as_leaf = leaf <= inner;
-    f.cost = as_leaf ? leaf : inner;
-    f.final_size = as_leaf ? 1 : 1 + l.final_size + r.final_size;
+    const SubtreeCost c = subtree_choice(sah, f.box.half_area(), f.count, l.cost, r.cost);
+    f.cost = c.cost;
+    f.final_size = c.as_leaf ? 1 : 1 + l.final_size + r.final_size;
     return f;
 }
 
@@ -156,21 +154,6 @@ struct Workspace {
     /// A pre-order walk holds at most one frame per level and the current one.
     std::vector<Frame> stack = std::vector<Frame>(kSubtreeLeaves + 1);
 };
-
-/// Sorts the few triangle ids of a leaf and merges repeats; returns how many remain.
-inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
-    if (n <= 8) {
-        for (std::int32_t i = 1; i < n; ++i) {
-            const std::int32_t v = ids[i];
-            std::int32_t j = i;
-            for (; j > 0 && ids[j - 1] > v; --j) ids[j] = ids[j - 1];
-            ids[j] = v;
-        }
-    } else {
-        std::sort(ids, ids + n);
-    }
-    return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
-}
 
 /// Builds the subtree over the n keys from `first` on (leaf fits already in the workspace) and fits it (Eq. 2);
 /// returns its root. A node's split is the one of least δ in its range, so the tree is the Cartesian tree of the
@@ -310,8 +293,7 @@ std::vector<std::int32_t> collapsed_ids(const TopNode& node, const std::int32_t*
     std::vector<std::int32_t> ids;
     ids.reserve(static_cast<std::size_t>(node.last - node.first + 1));
     for (std::int32_t k = node.first; k <= node.last; ++k) ids.push_back(refs.prim[sorted_refs[k]]);
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    ids.resize(static_cast<std::size_t>(sort_and_merge(ids.data(), static_cast<std::int32_t>(ids.size()))));
     return ids;
 }
 
@@ -319,11 +301,7 @@ std::vector<std::int32_t> collapsed_ids(const TopNode& node, const std::int32_t*
 
 void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
                    const References& refs, const SahParams& sah, Bvh& out, int threads, StageTimer& timer) {
-    out.box.clear();
-    out.left.clear();
-    out.right.clear();
-    out.prim_start.clear();
-    out.prim_count.clear();
+    out.resize_nodes(0);
     out.prim_ids.clear();
     const std::int32_t m = static_cast<std::int32_t>(sorted_codes.size());
     if (m == 0) {
@@ -360,11 +338,7 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     for (auto it = top.rbegin(); it != top.rend(); ++it)
         it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
     const std::int32_t num_final = top.empty() ? subtrees[0].fit.final_size : top[0].fit.final_size;
-    out.box.resize(static_cast<std::size_t>(num_final));
-    out.left.resize(static_cast<std::size_t>(num_final));
-    out.right.resize(static_cast<std::size_t>(num_final));
-    out.prim_start.resize(static_cast<std::size_t>(num_final));
-    out.prim_count.resize(static_cast<std::size_t>(num_final));
+    out.resize_nodes(static_cast<std::size_t>(num_final));
     struct CollapsedTop {
         std::int32_t prim_offset;
         std::vector<std::int32_t> ids;

@@ -46,13 +46,6 @@ void gather_references(const BinaryTree& tree, const std::int32_t* leaf_prim, st
     }
 }
 
-/// Sorts the n triangle ids at `ids` and merges repeats of one triangle; returns how many remain.
-std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
-    if (n < 2) return n;
-    std::sort(ids, ids + n);
-    return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
-}
-
 /// Emits the final subtree of intermediate node `node` at pre-order index `index`, its references from
 /// `ref_offset` on: a left child follows its parent, a right child follows the left child's subtree, and
 /// reference ranges follow the same left-to-right order. Large child subtrees become tasks. Every field
@@ -129,11 +122,7 @@ void compact_merged(const NoInitVector<std::int32_t>& gathered, Bvh& out, int th
 }  // namespace
 
 void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int threads) {
-    out.box.clear();
-    out.left.clear();
-    out.right.clear();
-    out.prim_start.clear();
-    out.prim_count.clear();
+    out.resize_nodes(0);
     out.prim_ids.clear();
     const std::int32_t m = tree.num_leaves;
     if (m == 0) return;
@@ -146,11 +135,7 @@ void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int
     NoInitVector<std::int32_t>& slots = tree.range_numbered ? leaf_prim : gathered;
 
     const std::int32_t num_final = tree.final_size[0];
-    out.box.resize(num_final);
-    out.left.resize(num_final);
-    out.right.resize(num_final);
-    out.prim_start.resize(num_final);
-    out.prim_count.resize(num_final);
+    out.resize_nodes(num_final);
     CollapsePlan plan{tree, leaf_prim.data(), slots.data()};
 #pragma omp parallel num_threads(threads)
 #pragma omp single

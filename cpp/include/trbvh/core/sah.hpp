@@ -37,16 +37,27 @@ TRBVH_HD float internal_cost(const SahParams& p, float area, float c_left, float
     return saturated_cost(unsaturated_internal_cost(p, area, c_left, c_right));
 }
 
-/// Eq. 2: C(n) = min(internal case, leaf case). Ties go to the leaf (fewer nodes, same cost).
+/// Eq. 2 for an internal node: C(n) = min(internal case, leaf case), and which case gave it. Ties go to the
+/// leaf (fewer nodes, same cost).
+struct SubtreeCost {
+    float cost;
+    bool as_leaf;
+};
+
+TRBVH_HD SubtreeCost subtree_choice(const SahParams& p, float area, int count, float c_left, float c_right) {
+    const float leaf = collapsed_cost(p, area, count);
+    const float inner = internal_cost(p, area, c_left, c_right);
+    return leaf <= inner ? SubtreeCost{leaf, true} : SubtreeCost{inner, false};
+}
+
+/// Eq. 2: C(n).
 TRBVH_HD float subtree_cost(const SahParams& p, float area, int count, float c_left, float c_right) {
-    float leaf = collapsed_cost(p, area, count);
-    float inner = internal_cost(p, area, c_left, c_right);
-    return leaf <= inner ? leaf : inner;
+    return subtree_choice(p, area, count, c_left, c_right).cost;
 }
 
 /// Whether Eq. 2 picks the leaf case for an internal node.
 TRBVH_HD bool prefers_leaf(const SahParams& p, float area, int count, float c_left, float c_right) {
-    return collapsed_cost(p, area, count) <= internal_cost(p, area, c_left, c_right);
+    return subtree_choice(p, area, count, c_left, c_right).as_leaf;
 }
 
 }  // namespace trbvh
