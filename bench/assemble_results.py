@@ -21,8 +21,8 @@ ratios a table gives rather than absolute times across tables.
 Memory the process touches for the first time is slow on this machine: the kernel zeroes each fresh page on its
 first touch, and a profile of dragon builds with 30% pre-splits once spent 55% of their time there. Builds now
 keep released large blocks mapped for the next build (up to 1 GiB; trbvh.host_memory()), so after the warm-up
-build the medians below run in memory that is already mapped; a process's first build still pays for it (dragon:
-about 0.8 s for the first LBVH build, 0.1 s for the next ones).
+build the medians below run in memory that is already mapped; a process's first build still pays for it (dragon's
+LBVH at 2 threads: 94–122 ms for a process's first build, 37–38 ms for the next ones; 59 ms with the cache off).
 """
 NO_GPU = """## GPU
 
