@@ -5,6 +5,7 @@
 
 #include "cpu/leaf_collapse.hpp"
 #include "trbvh/core/hd.hpp"
+#include "trbvh/core/karras_hierarchy.hpp"
 
 namespace trbvh::cpu {
 
@@ -60,13 +61,6 @@ std::int32_t radix_split(const std::uint64_t* keys, std::int32_t first, std::int
         n -= half;
     }
     return static_cast<std::int32_t>(base - keys) + (*base < threshold ? 1 : 0) - 1;
-}
-
-/// δ of Karras 2012 (§4) for the adjacent keys i and i+1: the length of their common prefix, with the index
-/// appended to break ties between equal keys.
-inline int adjacent_delta(const std::uint64_t* keys, std::int32_t i) {
-    const std::uint64_t x = keys[i] ^ keys[i + 1];
-    return x != 0 ? clz64(x) : 64 + clz32(static_cast<std::uint32_t>(i) ^ static_cast<std::uint32_t>(i + 1));
 }
 
 /// A subtree over the leaves [first, last] below the top of the tree, its root's id in Karras numbering
@@ -177,7 +171,8 @@ std::int32_t build_cartesian(const std::uint64_t* keys, std::int32_t first, std:
         done_lo = ws.lo[p];
     };
     for (std::int32_t i = 0; i + 1 < n; ++i) {
-        const int d = adjacent_delta(keys, first + i);
+        const std::int32_t k = first + i;
+        const int d = karras_delta(keys, first + n, keys[k], k, k + 1);  // δ of adjacent keys k and k+1
         while (height > 0 && ws.spine_delta[height - 1] > d) close(i);
         attach(done, done_lo, i, true);
         ws.left[i] = done;
