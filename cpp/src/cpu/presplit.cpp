@@ -47,7 +47,7 @@ double split_scale(const NoInitVector<float>& priority, std::int64_t s_max, int 
     const std::int64_t m = static_cast<std::int64_t>(priority.size());
     float p_max = 0.0f;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : p_max)
-    for (std::int64_t t = 0; t < m; ++t) p_max = std::fmax(p_max, priority[t]);
+    for (std::int64_t t = 0; t < m; ++t) p_max = fmax_hd(p_max, priority[t]);
     if (s_max <= 0 || !(p_max > 0.0f)) return 0.0;
     int e_max;
     std::frexp(p_max, &e_max);

@@ -237,7 +237,7 @@ TRBVH_HD int plane_importance(int bit) { return bit / 3 - kMortonBitsPerAxis; }
 
 /// The real cube root of x >= 0, as one fixed sequence of IEEE operations so that host and device agree:
 /// x = f·2^(3q + r) with f in [1, 2), r in {0, 1, 2}; cbrt(f·2^r) starts from a quadratic in f times
-/// 2^(r/3) (0.13% off) and takes 2 Newton steps (then within 1 ulp); times 2^q.
+/// 2^(r/3) (0.13% off) and takes 2 Newton steps (then within 2 ulps); times 2^q.
 TRBVH_HD float cube_root(float x) {
     using namespace split_detail;
     if (!(x > 0.0f)) return 0.0f;
@@ -252,8 +252,9 @@ TRBVH_HD float cube_root(float x) {
     const float f = bits_float((float_bits(x) & 0x007fffffu) | 0x3f800000u);
     const float g = f * static_cast<float>(1 << r);
     const float root_of_two_r = r == 0 ? 1.0f : (r == 1 ? 1.25992105f : 1.58740105f);
+    constexpr float kOneThird = 0.333333343f;  // the float nearest 1/3: a product, cheaper than a quotient
     float y = ((-0.05864003f * f + 0.43357731f) * f + 0.62634222f) * root_of_two_r;
-    for (int k = 0; k < 2; ++k) y = ((y + y) + g / (y * y)) / 3.0f;
+    for (int k = 0; k < 2; ++k) y = ((y + y) + g / (y * y)) * kOneThird;
     return y * power_of_two(q);
 }
 
