@@ -56,6 +56,7 @@ struct EmitArgs {
     std::int32_t* gathered;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
+    std::int32_t* next_index;  ///< the first index no warp has claimed yet, 0 at launch
 };
 
 using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
@@ -92,36 +93,46 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
     if (a.freed) a.freed[i] = n - unique;
 }
 
-/// Emits the final nodes in pre-order. Thread t takes indices t, t + T, ... in increasing order; a node's
-/// parent has a smaller index, so the smallest index not yet emitted can always proceed and, with every
-/// thread of the grid resident, the waiting ends.
+/// Emits final node i once its parent has handed it intermediate node v through the mailbox.
+__device__ void emit_node(const EmitArgs& a, std::int32_t i) {
+    std::int32_t v = 0, start = 0;
+    if (i == 0) {
+        a.prim_start[0] = 0;
+    } else {
+        Mailbox mailbox(a.left[i]);
+        while ((v = mailbox.load(::cuda::memory_order_acquire)) < 0) {
+        }
+        start = a.prim_start[i];
+    }
+    a.box[i] = a.t.box[v];
+    if (final_size_of(a.t, a.final_size, v) == 1) {
+        emit_leaf(a, i, v, start);
+        return;
+    }
+    const std::int32_t l = a.t.left[v], r = a.t.right[v];
+    const std::int32_t li = i + 1, ri = li + final_size_of(a.t, a.final_size, l);
+    a.left[i] = li;
+    a.right[i] = ri;
+    a.prim_count[i] = 0;
+    if (a.freed) a.freed[i] = 0;
+    a.prim_start[li] = start;
+    a.prim_start[ri] = start + a.t.count[l];
+    Mailbox(a.left[li]).store(l, ::cuda::memory_order_release);
+    Mailbox(a.left[ri]).store(r, ::cuda::memory_order_release);
+}
+
+/// Emits the final nodes in pre-order. Each warp claims the next 32 indices from a counter, so indices are
+/// claimed in increasing order and only by threads already running; a node's parent has a smaller index, so
+/// the smallest index claimed and not yet emitted can always proceed, however many blocks are resident.
 __global__ void emit_tree(EmitArgs a) {
-    const std::int32_t stride = gridDim.x * blockDim.x;
-    for (std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x; i < a.num_final; i += stride) {
-        std::int32_t v = 0, start = 0;
-        if (i == 0) {
-            a.prim_start[0] = 0;
-        } else {
-            Mailbox mailbox(a.left[i]);
-            while ((v = mailbox.load(::cuda::memory_order_acquire)) < 0) {
-            }
-            start = a.prim_start[i];
-        }
-        a.box[i] = a.t.box[v];
-        if (final_size_of(a.t, a.final_size, v) == 1) {
-            emit_leaf(a, i, v, start);
-            continue;
-        }
-        const std::int32_t l = a.t.left[v], r = a.t.right[v];
-        const std::int32_t li = i + 1, ri = li + final_size_of(a.t, a.final_size, l);
-        a.left[i] = li;
-        a.right[i] = ri;
-        a.prim_count[i] = 0;
-        if (a.freed) a.freed[i] = 0;
-        a.prim_start[li] = start;
-        a.prim_start[ri] = start + a.t.count[l];
-        Mailbox(a.left[li]).store(l, ::cuda::memory_order_release);
-        Mailbox(a.left[ri]).store(r, ::cuda::memory_order_release);
+    constexpr std::int32_t kWarpSize = 32;
+    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpSize;
+    for (;;) {
+        std::int32_t base = 0;
+        if (lane == 0) base = atomicAdd(a.next_index, kWarpSize);
+        base = __shfl_sync(0xffffffffu, base, 0);
+        if (base >= a.num_final) return;
+        if (base + lane < a.num_final) emit_node(a, base + lane);
     }
 }
 
@@ -151,7 +162,7 @@ __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed
         for (std::int32_t k = 0; k < prim_count[i]; ++k) prim_ids[new_start + k] = gathered[old_start + k];
 }
 
-/// Blocks of emit_tree that fit on the device at once (the kernel waits on other threads' results).
+/// Blocks of emit_tree that fit on the device at once: more would only claim indices after these.
 unsigned resident_emit_blocks() {
     static const unsigned blocks = [] {
         int device = 0, sms = 0, per_sm = 0;
@@ -231,11 +242,13 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
                             large_buf.data() + 1 + 2 * large_bound};
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
+    DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
+    check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
     check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
     const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
     emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
                                              out.right.data(), out.prim_start.data(), out.prim_count.data(),
-                                             gathered.data(), freed.data(), large});
+                                             gathered.data(), freed.data(), large, next_index.data()});
     check_launch("emit_tree");
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, gathered.data(), freed.data());
 

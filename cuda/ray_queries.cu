@@ -12,6 +12,7 @@
 #include <string>
 
 #include "cuda_check.hpp"
+#include "device_address.hpp"
 #include "device_trace.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
@@ -132,9 +133,11 @@ __global__ void __launch_bounds__(kTraceBlock) trace_rays(TraceArgs a) {
     }
 }
 
+/// Refuses a null array, or one the kernel cannot read or write, for `count` rays.
 void require(const void* p, std::size_t count, const char* name) {
     if (p == nullptr && count > 0)
         throw std::invalid_argument(std::string(name) + ": null pointer for " + std::to_string(count) + " rays");
+    require_device_readable(p, count, name);
 }
 
 /// Launches the kernel for `a` on the backend's stream between two events; waits and returns the GPU ms.
@@ -142,6 +145,8 @@ template <bool AnyHit, bool CountSteps>
 float launch(TraceArgs a) {
     require(a.rays.origins, a.rays.count, "rays.origins");
     require(a.rays.directions, a.rays.count, "rays.directions");
+    if (a.rays.tmin) require(a.rays.tmin, a.rays.count, "rays.tmin");
+    if (a.rays.tmax) require(a.rays.tmax, a.rays.count, "rays.tmax");
     if (a.rays.count == 0) return 0.0f;
     cudaStream_t s = backend_stream();
     const bool local = a.stack_size <= kLocalStack;
@@ -213,6 +218,7 @@ float intersect(const DeviceTrace& trace, const DeviceRays& rays, const DeviceHi
     require(hits.prim, rays.count, "hits.prim");
     require(hits.u, rays.count, "hits.u");
     require(hits.v, rays.count, "hits.v");
+    if (hits.steps) require(hits.steps, rays.count, "hits.steps");
     TraceArgs a = trace_args(trace, rays);
     a.hits = hits;
     return hits.steps ? launch<false, true>(a) : launch<false, false>(a);

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "cuda_check.hpp"
+#include "device_address.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
 #include "validate_device_mesh.cuh"
@@ -34,26 +35,6 @@ void copy_row(T* dst, const T* src, Row row) {
     synchronize("reading a bad input row");
 }
 
-/// Refuses an address that kernels of the current device cannot read (pageable host memory, another
-/// device's memory): reading it would fault and leave the CUDA context unusable.
-void require_device_readable(const void* p, std::size_t rows, const char* name) {
-    if (rows == 0) return;
-    cudaPointerAttributes attr;
-    const cudaError_t err = cudaPointerGetAttributes(&attr, p);
-    if (err != cudaSuccess) {
-        cudaGetLastError();
-        throw std::invalid_argument(std::string(name) + ": not a CUDA device address");
-    }
-    int device = 0;
-    check(cudaGetDevice(&device), "cudaGetDevice");
-    if (attr.type == cudaMemoryTypeUnregistered)
-        throw std::invalid_argument(std::string(name) + ": the address is host memory, not device memory");
-    if (attr.type == cudaMemoryTypeDevice && attr.device != device)
-        throw std::invalid_argument(std::string(name) + ": the array lives on CUDA device " +
-                                    std::to_string(attr.device) + ", the build runs on device " +
-                                    std::to_string(device));
-}
-
 }  // namespace
 
 InputCheck::InputCheck(const DeviceMeshView& mesh) : mesh_(mesh) {
@@ -63,6 +44,8 @@ InputCheck::InputCheck(const DeviceMeshView& mesh) : mesh_(mesh) {
     require_device_readable(mesh.vertices, mesh.num_vertices, "vertices");
     require_device_readable(mesh.faces, mesh.num_faces, "faces");
     Row* result = reinterpret_cast<Row*>(pinned_words() + kPinnedInputCheck);
+    // A build that threw before its first synchronization may still have a copy into these words queued.
+    synchronize("input validation");
     result[0] = result[1] = kNoRow;
     const Row rows = mesh.num_vertices > mesh.num_faces ? mesh.num_vertices : mesh.num_faces;
     if (rows == 0) return;

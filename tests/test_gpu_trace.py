@@ -234,3 +234,20 @@ def test_bad_gpu_rays_are_refused_with_clear_errors():
         gpu_bvh.occluded(o, d, device="gpu")
     with pytest.raises(ValueError, match=r"rays: expected shape \(N, 6\)"):
         bvh.intersect(o, None)
+
+
+def test_host_memory_posing_as_device_rays_is_refused_and_the_process_goes_on():
+    bvh = cpu_bvh("bunny", "trbvh")
+    o, d = rays("bunny")
+
+    class HostPointer:
+        def __init__(self, a):
+            self._a = a
+            self.__cuda_array_interface__ = {"shape": a.shape, "typestr": a.dtype.str, "data": (a.ctypes.data, False),
+                                             "strides": None, "version": 3}
+
+    with pytest.raises(ValueError, match="rays.origins: the address is host memory"):
+        bvh.intersect(HostPointer(o), cp.asarray(d))
+    with pytest.raises(ValueError, match="rays.directions: the address is host memory"):
+        bvh.occluded(cp.asarray(o), HostPointer(d))
+    assert_same_hits(bvh.intersect(cp.asarray(o), cp.asarray(d)), bvh.intersect(o, d), "after the refusals")

@@ -259,6 +259,7 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
         const FloatLanes group_min = w.reduce_min(best, 4);
         w.for_each_lane([&](int lane) { holds_min[lane] = lane / 4 < n && best[lane] == group_min[lane]; });
         const std::uint32_t votes = w.ballot(holds_min);
+        w.sync();  // the group's reads of its subset's area come before one lane overwrites it with the cost
         w.for_each_lane([&](int lane) {
             const int g = lane / 4;
             if (g < n && lane == 4 * g + lowest_lane((votes >> (4 * g)) & 0xfu))
