@@ -43,10 +43,25 @@ def sah_parts(bvh, ci: float = 1.2, ct: float = 1.0) -> tuple[float, float]:
     return ci * float(area[~leaf].sum()), ct * float((area[leaf] * arrays["prim_count"][leaf]).sum())
 
 
+def trace_round(bvhs: dict, rays, threads, chunks: int = 10) -> dict:
+    """Seconds each BVH takes for all the rays, traced in `chunks` slices with the budgets taking turns on every slice
+    (in an order rotated from slice to slice), so that a drift of the machine's speed within the round hits every
+    budget alike."""
+    bounds = np.linspace(0, len(rays[0]), chunks + 1).astype(int)
+    betas = list(bvhs)
+    seconds = dict.fromkeys(betas, 0.0)
+    for k in range(chunks):
+        part = tuple(a[bounds[k]:bounds[k + 1]] for a in rays)
+        for beta in betas[k % len(betas):] + betas[:k % len(betas)]:
+            seconds[beta] += timed_ms(lambda: bvhs[beta].intersect(*part, threads=threads)) / 1e3
+    return seconds
+
+
 def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]:
-    """Build time and ray throughput for each budget. The budgets take turns in every round, their ray runs back to
-    back, so that a change of load on the machine hits all of them alike; medians over the rounds, after one warm-up
-    round, and each ratio to β = 0 the median of the ratios within a round (the speed of this machine drifts)."""
+    """Build time and ray throughput for each budget. The budgets take turns in every round (their ray runs slice
+    by slice, trace_round), so that a change of load on the machine hits all of them alike; medians over the rounds,
+    after one warm-up round, and each ratio to β = 0 the median of the ratios within a round (the speed of this
+    machine drifts)."""
     def build(beta):
         return trbvh.build(mesh.vertices, mesh.faces, builder=builder, split_budget=beta, threads=threads)
 
@@ -55,8 +70,7 @@ def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]
     trace_s = {beta: [] for beta in BUDGETS}
     for round_ in range(repeats + 1):
         ms = {beta: timed_ms(lambda: build(beta)) for beta in BUDGETS}
-        t = ({beta: timed_ms(lambda: bvhs[beta].intersect(*rays, threads=threads)) / 1e3 for beta in BUDGETS}
-             if rays is not None else None)
+        t = trace_round(bvhs, rays, threads) if rays is not None else None
         if round_ > 0:
             for beta in BUDGETS:
                 build_ms[beta].append(ms[beta])
