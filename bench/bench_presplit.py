@@ -5,9 +5,9 @@ throughput on diffuse rays and build time.
 The builder is trbvh when it exists (the paper's Table 4 measures its own builder), else lbvh. Build time is the
 median wall time of build() (everything from receiving the triangles to being ready to cast rays), ray throughput
 the median of closest-hit runs of --rays diffuse bounce rays (trbvh.rays.diffuse_rays, §6's workload), the same rays
-for every β of a scene; --repeats rounds after a warm-up round, the budgets taking turns in each round. Ratios are to
-β = 0 in the same round (medians of the rounds' ratios). Ray columns appear once Bvh.intersect exists. About 1.5
-minutes on 2 cores.
+for every β of a scene; --repeats rounds after a warm-up round, the budgets taking turns in each round (in ray
+tracing, on each of 10 slices of the rays). Ratios are to β = 0 in the same round (medians of the rounds' ratios).
+Ray columns appear once Bvh.intersect exists. About 1.5 minutes on 2 cores.
 Usage: python bench/bench_presplit.py [--repeats 5] [--rays 500000] [--threads N] [--demo-triangles 1000000]
 """
 
@@ -124,7 +124,8 @@ def main() -> None:
             row += [f"{r['build_ms']:.1f} ({r['build_ratio']:.2f}x)",
                     f"{stats['times_ms'].get('presplit', 0.0):.1f}"]
             rows.append(row)
-            summary[(name, r["beta"])] = (r["build_ratio"], r["perf_ratio"])
+            steps_ratio = r["steps"] / base["steps"] if base["steps"] is not None else None
+            summary[(name, r["beta"])] = (r["build_ratio"], r["perf_ratio"], steps_ratio)
 
     header = ["scene", "β", "references before collapse", "references after collapse", "SAH",
               "SAH internal + leaves"]
@@ -137,10 +138,12 @@ def main() -> None:
     targets = []
     for name in ("sponza", "sibenik"):
         if (name, 0.3) in summary:
-            build_ratio, perf_ratio = summary[(name, 0.3)]
-            gain = f"ray throughput {perf_ratio - 1:+.1%} (target >= +10%), " if perf_ratio is not None else ""
+            build_ratio, perf_ratio, steps_ratio = summary[(name, 0.3)]
+            steps = f", steps/ray {steps_ratio:.2f}x" if steps_ratio is not None else ""
+            gain = f"ray throughput {perf_ratio - 1:+.1%} (target >= +10%{steps}), " if perf_ratio is not None else ""
             targets.append(f"- {name}, β = 0.3: {gain}build time {build_ratio:.2f}x (target <= 1.3x)")
     body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} rounds after a warm-up round, budgets taking turns"
+            + " (in ray tracing on each of 10 slices of the rays)"
             + ", ratios to β = 0 the medians of the ratios within a round"
             + (f"; {args.rays:,} diffuse rays per scene" if trace else "; no ray queries in this build")
             + f"; demo scene of {args.demo_triangles:,} triangles. Steps per ray (where the ray queries count them) are "
