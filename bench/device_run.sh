@@ -48,6 +48,7 @@ if ((${#extra[@]})); then
 fi
 
 step 150 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
+python3 -c "import trbvh; print(trbvh.build_info())" 2>&1 | tee -a "$LOG"
 # The CPU tests in the background (6 threads) while the GPU benchmarks and tests run.
 OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p no:cacheprovider -rfE tests \
     --ignore=tests/test_gpu_trace.py --ignore=tests/test_gpu_trace_api.py --ignore=tests/test_cuda_build.py \

@@ -14,6 +14,14 @@ int device_count() {
     return count;
 }
 
+std::string device_error() {
+    int count = 0;
+    const cudaError_t err = cudaGetDeviceCount(&count);
+    if (err == cudaSuccess) return count > 0 ? "" : "no CUDA device";
+    cudaGetLastError();
+    return std::string(cudaGetErrorName(err)) + ": " + cudaGetErrorString(err);
+}
+
 int runtime_version() {
     int v = 0;
     cudaRuntimeGetVersion(&v);

@@ -20,6 +20,10 @@ def test_build_info_reports_the_configuration():
 def test_cuda_available_means_compiled_and_a_device_visible():
     info = trbvh.build_info()
     assert trbvh.cuda_available() == (info["cuda_compiled"] and info["cuda_devices"] > 0)
+    if info["cuda_devices"] == 0:  # and then it says why
+        assert info["cuda_device_error"]
+    else:
+        assert "cuda_device_error" not in info
 
 
 @pytest.mark.skipif(trbvh.cuda_available(), reason="a CUDA device is visible here")

@@ -43,6 +43,13 @@ void bind_build_info(py::module_& m) {
         return 0;
 #endif
     });
+    m.def("cuda_device_error", []() -> std::string {
+#ifdef TRBVH_HAS_CUDA
+        return cuda::device_error();
+#else
+        return "built without CUDA";
+#endif
+    });
 }
 
 }  // namespace trbvh::python

@@ -32,7 +32,7 @@ def require() -> None:
                            "found at build time, or TRBVH_CUDA=OFF); reinstall with the CUDA toolkit on PATH")
     if _core.cuda_device_count() == 0:
         raise RuntimeError("device='cuda': no CUDA device is visible (no GPU, no driver, or CUDA_VISIBLE_DEVICES "
-                           "hides it)")
+                           f"hides it; the CUDA runtime says: {_core.cuda_device_error()})")
 
 
 @dataclass(frozen=True)

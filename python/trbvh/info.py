@@ -12,7 +12,10 @@ def cuda_available() -> bool:
 
 def build_info() -> dict:
     """The build's configuration: version, C++ compiler, OpenMP (on, version, threads), and for CUDA
-    ``cuda_compiled``, the architectures, the nvcc and runtime versions, and how many devices are visible."""
+    ``cuda_compiled``, the architectures, the nvcc and runtime versions, how many devices are visible and, when
+    none is, why (``cuda_device_error``, the CUDA runtime's word for it)."""
     info = dict(_core.build_info())
     info["cuda_devices"] = int(_core.cuda_device_count())
+    if info["cuda_devices"] == 0:
+        info["cuda_device_error"] = _core.cuda_device_error()
     return info
