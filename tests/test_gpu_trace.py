@@ -149,6 +149,25 @@ def test_pytorch_rays_give_pytorch_hits():
     assert occ.dtype == torch.bool and np.array_equal(host(occ), bvh.occluded(o, d))
 
 
+def test_zero_dimensional_gpu_intervals_hold_for_every_ray():
+    bvh = cpu_bvh("sponza", "trbvh")
+    o, d = rays("sponza")
+    gpu = bvh.intersect(cp.asarray(o), cp.asarray(d), tmin=cp.asarray(np.float32(0.02)),
+                        tmax=cp.asarray(np.float32(5.0)))
+    assert_same_hits(gpu, bvh.intersect(o, d, tmin=0.02, tmax=5.0), "0-d tmin and tmax")
+
+
+def test_a_pytorch_tensor_that_requires_grad_is_refused_with_a_type_error():
+    torch = pytest.importorskip("torch")
+    if not torch.cuda.is_available():
+        pytest.skip("PyTorch sees no GPU")
+    bvh = cpu_bvh("bunny", "trbvh")
+    o, d = (torch.from_numpy(a).cuda() for a in rays("bunny"))
+    with pytest.raises(TypeError, match="origins: "):
+        bvh.intersect(o.requires_grad_(), d)
+    assert_same_hits(bvh.intersect(o.detach(), d), bvh.intersect(*rays("bunny")), "after detach()")
+
+
 def test_invalid_rays_miss_as_on_the_cpu():
     v, f = random_mesh(2000, seed=4)
     bvh = trbvh.build(v, f)

@@ -69,7 +69,10 @@ def _device_view(name: str, a) -> _View | None:
         return _View(int(cai["data"][0]), shape, strides, typestr, int(stream or 0), a)
     device = _cuda._dlpack_device(a)
     if device is not None and device[0] in (_KDL_CUDA, _KDL_CUDA_MANAGED):
-        capsule = a.__dlpack__(stream=_core.cuda_stream())
+        try:
+            capsule = a.__dlpack__(stream=_core.cuda_stream())
+        except (RuntimeError, BufferError) as error:  # e.g. a PyTorch tensor that requires grad
+            raise TypeError(f"{name}: the GPU array cannot be shared without a copy: {error}") from error
         address, _, _, shape, strides, code, bits, lanes = _core.dlpack_view(capsule)
         typestr = _DLPACK_TYPESTR.get((code, bits), f"dlpack(code={code}, bits={bits})") if lanes == 1 else "vector"
         shape = tuple(int(n) for n in shape)
@@ -79,7 +82,13 @@ def _device_view(name: str, a) -> _View | None:
 
 
 def _is_device_array(a) -> bool:
-    return _device_view("array", a) is not None
+    """Whether `a` is a GPU array, asked without exporting it (the export, and its errors, come with the query)."""
+    if a is None or isinstance(a, (np.ndarray, np.generic, int, float, list, tuple)):
+        return False
+    if _cuda._interface(a) is not None:
+        return True
+    device = _cuda._dlpack_device(a)
+    return device is not None and device[0] in (_KDL_CUDA, _KDL_CUDA_MANAGED)
 
 
 def resolve_device(device, native, origins, directions, tmin, tmax) -> str:
@@ -134,11 +143,12 @@ def _interval_end(name: str, value, n: int, default: float):
     if view is not None:
         if view.typestr != "<f4":
             raise TypeError(f"{name}: a GPU array must have dtype float32, got {view.typestr}")
-        if view.shape != (n,):
+        if view.shape not in ((n,), ()):
             raise ValueError(f"{name}: expected a scalar or shape ({n},), got {view.shape}")
-        if n > 1 and view.strides[0] < 0:
+        per_ray = view.shape == (n,) and n > 1  # a 0-d array is one value for every ray: stride 0
+        if per_ray and view.strides[0] < 0:
             raise ValueError(f"{name}: negative strides are not supported")
-        return view.address, (int(view.strides[0]) if n > 1 else 0), default, view
+        return view.address, (int(view.strides[0]) if per_ray else 0), default, view
     a = np.asarray(value)
     if a.ndim != 0:
         raise TypeError(f"{name}: with rays on the GPU, pass a scalar or a GPU array of shape ({n},), not a host array")
