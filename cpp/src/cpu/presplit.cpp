@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cpu/chunked_prefix_sum.hpp"
 #include "cpu/morton_codes.hpp"
 #include "cpu/parallel.hpp"
 #include "trbvh/core/split.hpp"
@@ -128,9 +129,11 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
 
     // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone.
     NoInitVector<std::int64_t> offset(static_cast<std::size_t>(m) + 1);
-    offset[0] = 0;
-    for (std::int64_t t = 0; t < m; ++t) offset[t + 1] = offset[t] + 1 + split_count(d, priority[t], s_max + 1);
-    const std::int64_t slots = offset[m];
+    ChunkedPrefixSum prefix(m, threads);
+    const auto slot_count = [&](std::int64_t t) { return 1 + split_count(d, priority[t], s_max + 1); };
+    const std::int64_t slots = prefix.sum(slot_count);
+    prefix.each(slot_count, [&](std::int64_t t, std::int64_t before) { offset[t] = before; });
+    offset[m] = slots;
 
     // §5.1: the split tasks of each triangle, depth first, the piece below each plane first.
     References out;
