@@ -290,3 +290,13 @@ def test_split_math_compiles_as_device_code_for_sm90(tmp_path):
     result = subprocess.run(cmd, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "warning" not in result.stderr.lower(), result.stderr
+
+
+def test_the_priorities_cube_root_is_within_two_ulps_over_the_float_range():
+    bits = np.arange(1, 0x7F800000, 997, dtype=np.uint32)  # every 997th positive finite float, subnormals included
+    x = bits.view(np.float32)
+    got = trbvh._core.cube_root(x).astype(np.float64)
+    exact = np.cbrt(x.astype(np.float64))
+    ulp = np.spacing(exact.astype(np.float32)).astype(np.float64)
+    assert np.max(np.abs(got - exact) / ulp) <= 2.0
+    assert np.array_equal(trbvh._core.cube_root(np.float32([0.0, -1.0, -0.0])), np.zeros(3, np.float32))

@@ -9,6 +9,7 @@
 #include "cpu/radix_sort.hpp"
 #include "trbvh/core/karras_hierarchy.hpp"
 #include "trbvh/core/morton.hpp"
+#include "trbvh/core/split.hpp"
 
 namespace py = pybind11;
 
@@ -31,6 +32,14 @@ void bind_core_math(py::module_& m) {
         },
         py::arg("points"), py::arg("lo"), py::arg("hi"),
         "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1).");
+    m.def(
+        "cube_root",
+        [](const py::array_t<float, py::array::c_style | py::array::forcecast>& x) {
+            py::array_t<float> out(x.size());
+            for (py::ssize_t i = 0; i < x.size(); ++i) out.mutable_data()[i] = cube_root(x.data()[i]);
+            return out;
+        },
+        py::arg("x"), "The pre-split priorities' cube root (core/split.hpp), element by element; 0 for x <= 0.");
     m.def(
         "karras_children",
         [](const py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>& sorted_keys) {
