@@ -5,9 +5,9 @@
 // shortest common prefix (δ) in its range. The subtrees over fewer than a few thousand leaves are found from
 // the root down by binary searches for that bit; each is then built as the Cartesian tree of its adjacent
 // keys' δ in one pass left to right, fitted on the way (Eq. 2), and emitted in pre-order, by one thread
-// while its nodes are in the cache. The nodes above them are fitted and
-// placed last, and every subtree's nodes are moved to their place in the final BVH. The output is the same,
-// array for array, as build_lbvh_tree followed by leaf_collapse.
+// while its nodes are in the cache. The nodes above them are fitted and placed last, and every subtree's
+// nodes are moved to their place in the final BVH. The output is the same, array for array, as
+// build_lbvh_tree followed by leaf_collapse.
 #pragma once
 
 #include <cstdint>

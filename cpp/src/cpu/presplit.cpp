@@ -1,7 +1,6 @@
 #include "cpu/presplit.hpp"
 
 #include <cmath>
-#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -29,15 +28,6 @@ Triangle triangle_of(const MeshView& mesh, std::int32_t f) {
 std::int64_t total_splits(const NoInitVector<float>& priority, double d, std::int64_t s_max, int threads) {
     const std::int64_t m = static_cast<std::int64_t>(priority.size());
     std::int64_t sum = 0;
-    if (s_max < INT32_MAX) {  // split_count's values, saturated in double and truncated to int32: a loop that vectorizes
-        const double cap = static_cast<double>(s_max + 1);
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
-        for (std::int64_t t = 0; t < m; ++t) {
-            const double s = d * static_cast<double>(priority[t]);
-            sum += static_cast<std::int32_t>(s < cap ? s : cap);
-        }
-        return sum;
-    }
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
     for (std::int64_t t = 0; t < m; ++t) sum += split_count(d, priority[t], s_max + 1);
     return sum;

@@ -11,10 +11,11 @@
 
 namespace trbvh::cpu {
 
-/// The scale factor D of §5.1 for priorities p_t and budget s_max: the largest D found, such that
-/// Σ⌊D·p_t⌋ <= s_max. D_min of Eq. 3 and D_max of Eq. 4 bound it, 6 rounds of bisection refine it as in
-/// the paper; further rounds follow only while the count is still more than 1% below s_max (when Eq. 4's
-/// bound is too tight or too loose), as long as the interval can shrink, at most 64 rounds in all.
+/// The scale factor D of §5.1 for priorities p_t and budget s_max (below INT32_MAX, split_count's cap): the
+/// largest D found, such that Σ⌊D·p_t⌋ <= s_max. D_min of Eq. 3 and D_max of Eq. 4 bound it, 6 rounds of
+/// bisection refine it as in the paper; further rounds follow only while the count is still more than 1%
+/// below s_max (when Eq. 4's bound is too tight or too loose), as long as the interval can shrink, at most
+/// 64 rounds in all.
 double split_scale(const NoInitVector<float>& priority, std::int64_t s_max, int threads);
 
 /// The references after pre-splitting `triangles` (one per triangle, as triangle_references gives) with

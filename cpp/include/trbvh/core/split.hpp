@@ -272,11 +272,13 @@ TRBVH_HD float split_priority(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c) {
     return cube_root(excess * split_detail::power_of_two(plane_importance(bit)));
 }
 
-/// s_t = ⌊D·p_t⌋ of §5.1 (D >= 0 finite, p_t >= 0), saturated at `cap` (a count above the budget only needs
-/// to be known as such).
+/// s_t = ⌊D·p_t⌋ of §5.1 (D >= 0 finite, p_t >= 0), saturated at `cap` <= INT32_MAX (a count above the budget
+/// only needs to be known as such; budgets stay below 2^30). Saturated in double and truncated to int32, so that
+/// the CPU's sums of it over all triangles vectorize.
 TRBVH_HD std::int64_t split_count(double d, float priority, std::int64_t cap) {
     const double s = d * static_cast<double>(priority);
-    return s < static_cast<double>(cap) ? static_cast<std::int64_t>(s) : cap;  // s >= 0: truncation is ⌊s⌋
+    const double c = static_cast<double>(cap);
+    return static_cast<std::int32_t>(s < c ? s : c);  // s >= 0: truncation is ⌊s⌋
 }
 
 /// p_t in fixed point relative to 2^e_max, where p_max < 2^e_max (frexp's exponent of the largest p_t),
