@@ -44,3 +44,13 @@ def random_mesh(num_triangles: int, seed: int = 0, spread: float = 10.0, size: f
     vertices = corners.reshape(-1, 3).astype(np.float32)
     faces = np.arange(3 * num_triangles, dtype=np.int32).reshape(-1, 3)
     return vertices, faces
+
+
+class HostPointer:
+    """A host numpy array exposed through __cuda_array_interface__, as if it were device memory: what a GPU entry
+    point must refuse by inspecting the address rather than trusting the interface."""
+
+    def __init__(self, a: np.ndarray):
+        self._a = a
+        self.__cuda_array_interface__ = {"shape": a.shape, "typestr": a.dtype.str, "data": (a.ctypes.data, False),
+                                         "strides": None, "version": 3}

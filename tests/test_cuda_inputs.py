@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import trbvh
-from conftest import random_mesh
+from conftest import HostPointer, random_mesh
 
 pytestmark = pytest.mark.skipif(not trbvh.cuda_available(),
                                 reason="no CUDA device visible (or trbvh built without CUDA): GPU tests skipped")
@@ -128,13 +128,6 @@ def test_bad_device_values_give_the_cpu_message(bad):
 
 def test_host_memory_posing_as_device_memory_is_refused_and_the_process_goes_on():
     v, f = random_mesh(100)
-
-    class HostPointer:
-        def __init__(self, a):
-            self._a = a
-            self.__cuda_array_interface__ = {"shape": a.shape, "typestr": a.dtype.str, "data": (a.ctypes.data, False),
-                                             "strides": None, "version": 3}
-
     with pytest.raises(ValueError, match="host memory"):
         trbvh.build(HostPointer(v), HostPointer(f), device="cuda")
     assert trbvh.build(v, f, device="cuda").to_numpy()["prim_ids"].size == 100

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import trbvh
-from conftest import SCENE_FILES, load_scene, random_mesh
+from conftest import SCENE_FILES, HostPointer, load_scene, random_mesh
 from rays import nested_triangle_chain
 from trbvh.rays import diffuse_rays
 
@@ -258,13 +258,6 @@ def test_bad_gpu_rays_are_refused_with_clear_errors():
 def test_host_memory_posing_as_device_rays_is_refused_and_the_process_goes_on():
     bvh = cpu_bvh("bunny", "trbvh")
     o, d = rays("bunny")
-
-    class HostPointer:
-        def __init__(self, a):
-            self._a = a
-            self.__cuda_array_interface__ = {"shape": a.shape, "typestr": a.dtype.str, "data": (a.ctypes.data, False),
-                                             "strides": None, "version": 3}
-
     with pytest.raises(ValueError, match="rays.origins: the address is host memory"):
         bvh.intersect(HostPointer(o), cp.asarray(d))
     with pytest.raises(ValueError, match="rays.directions: the address is host memory"):
