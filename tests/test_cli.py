@@ -34,7 +34,7 @@ def test_info_prints_the_stats_of_a_mesh():
     load_scene("bunny")
     r = run_cli("info", str(SCENES_DIR / "bunny.obj"))
     assert r.returncode == 0, r.stderr
-    assert "69,451 triangles" in r.stdout and "SAH cost" in r.stdout
+    assert "69,451 triangles" in words(r.stdout) and "SAH cost" in r.stdout  # the title wraps to the table's width
 
 
 def test_info_of_a_missing_file_fails_cleanly():
