@@ -8,17 +8,46 @@ namespace trbvh::cuda {
 
 namespace {
 
+/// Thread k walks up from leaf k carrying the box, N, C (and with `kPlan` the final size) of the node it
+/// comes from, so that at a parent it reads only the sibling's, once the counter lets it in; the
+/// parent's children and parent, which the fit never changes, are read before the counter.
 template <bool kPlan>
 __global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
-    const std::int32_t leaf = t.m - 1 + k;
-    t.count[leaf] = 1;
-    t.cost[leaf] = collapsed_cost(sah, t.box[leaf].half_area(), 1);
-    for (std::int32_t p = t.parent[leaf]; p >= 0; p = t.parent[p]) {
+    std::int32_t node = t.m - 1 + k;
+    Aabb box = t.box[node];
+    std::int32_t count = 1, final_size = 1;
+    float cost = collapsed_cost(sah, box.half_area(), 1);
+    t.count[node] = count;
+    t.cost[node] = cost;
+    for (std::int32_t p = t.parent[node]; p >= 0;) {
+        const std::int32_t l = t.left[p], r = t.right[p], up = t.parent[p];
         if (!second_arrival(arrivals, p)) return;
-        const float area = refit_node(t, p, sah);
-        if (kPlan) plan_collapse(t, p, area, sah, plan);
+        const bool from_left = l == node;
+        const std::int32_t sibling = from_left ? r : l;
+        const Aabb sibling_box = t.box[sibling];
+        const std::int32_t sibling_count = t.count[sibling];
+        const float sibling_cost = t.cost[sibling];
+        // Children in their own order (l, r), as the CPU's refit takes them.
+        box = from_left ? merge(box, sibling_box) : merge(sibling_box, box);
+        const float area = box.half_area();
+        count += sibling_count;
+        const SubtreeCost choice = from_left ? subtree_choice(sah, area, count, cost, sibling_cost)
+                                             : subtree_choice(sah, area, count, sibling_cost, cost);
+        cost = choice.cost;
+        t.box[p] = box;
+        t.count[p] = count;
+        t.cost[p] = cost;
+        if (kPlan) {  // the collapse decision (collapse_plan.cuh), in the area's place
+            final_size = choice.as_leaf ? 1 : 1 + final_size + final_size_of(t, plan.final_size, sibling);
+            plan.final_size[p] = final_size;
+            if (choice.as_leaf && count > kThreadSortMax) atomicAdd(plan.large_bound, 1);
+        } else {
+            t.area[p] = area;
+        }
+        node = p;
+        p = up;
     }
 }
 

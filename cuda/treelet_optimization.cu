@@ -45,11 +45,16 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
     std::int32_t p = k < m ? t.parent[t.num_internal + k] : -1;
     while (__any_sync(kFullMask, p >= 0)) {
         bool root = false;
+        std::int32_t up = -1;
         if (p >= 0) {
+            // Read before the arrival: no treelet below p changes p's children, area, N or parent (only
+            // one rooted above p, processed after p, can), so these reads need not wait for the counter.
+            const std::int32_t l = t.left[p], r = t.right[p], count = t.count[p];
+            const float area = t.area[p];
+            up = t.parent[p];
             if (second_arrival(arrivals, p)) {
-                const std::int32_t l = t.left[p], r = t.right[p];
-                t.cost[p] = subtree_cost(sah, t.area[p], t.count[p], t.cost[l], t.cost[r]);
-                root = t.count[p] >= min_count;
+                t.cost[p] = subtree_cost(sah, area, count, t.cost[l], t.cost[r]);
+                root = count >= min_count;
             } else {
                 p = -1;
             }
@@ -70,7 +75,7 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
             warp.sync();
         }
         if (restructures) __threadfence();
-        if (p >= 0) p = t.parent[p];
+        if (p >= 0) p = up;  // a treelet keeps its root's parent link
     }
 }
 

@@ -48,20 +48,14 @@ TRBVH_HD bool restructure_treelet(const TreeArrays& tree, std::int32_t root, int
 template <class Warp>
 TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
                                   const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+    const float root_cost = tree.cost[root];  // read first, so that its wait overlaps the formation's
     typename Warp::template Lanes<std::int32_t> leaf, internal;
-    form_treelet(w, tree, root, n, leaf, internal);
     typename Warp::template Lanes<Aabb> box;
     typename Warp::template Lanes<float> cost;
     typename Warp::template Lanes<std::int32_t> count;
-    w.for_each_lane([&](int lane) {
-        if (lane < n) {
-            box[lane] = tree.box[leaf[lane]];
-            cost[lane] = tree.cost[leaf[lane]];
-            count[lane] = tree.count[leaf[lane]];
-        }
-    });
+    form_treelet(w, tree, root, n, leaf, internal, box, cost, count);
     const float c_opt = optimize_treelet_dp(w, box, cost, count, n, schedule, sah, sc);
-    if (!(c_opt < tree.cost[root])) return false;
+    if (!(c_opt < root_cost)) return false;
     reconstruct_treelet(w, tree, leaf, internal, box, sc, n);
     return true;
 }

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 
+#include "trbvh/core/aabb.hpp"
 #include "trbvh/core/schedule.hpp"
 #include "trbvh/core/tree_arrays.hpp"
 #include "trbvh/core/warp.hpp"
@@ -66,35 +67,65 @@ TRBVH_HD void form_treelet(const TreeArrays& tree, std::int32_t root, int n, Tre
     out = f.nodes;
 }
 
+/// What the warp form reads of a node when it becomes a treelet leaf, all at once: its expansion key, its
+/// children (used if it is expanded later) and its box, C and N (used if it stays a leaf). Each expansion
+/// then waits for one round of reads, not two (the children's ids, then their areas). A tree leaf's
+/// children are itself, so that even a NaN key, which can make formation expand one (a NaN box the input
+/// check rejects after the fact on a GPU), keeps every index inside the tree.
+struct TreeletLeafRead {
+    std::int32_t left, right;
+    float key;
+    Aabb box;
+    float cost;
+    std::int32_t count;
+};
+
+TRBVH_HD TreeletLeafRead read_treelet_leaf(const TreeArrays& tree, std::int32_t node) {
+    const bool internal = !tree.is_leaf(node);
+    return {internal ? tree.left[node] : node, internal ? tree.right[node] : node, expansion_key(tree, node),
+            tree.box[node], tree.cost[node], tree.count[node]};
+}
+
 /// The same formation on a warp, one node per lane (§4.5): lane i holds leaf i, lane j internal node j;
 /// the leaf to expand is found by a max-reduction and a ballot for the lowest lane holding the maximum.
+/// Lanes below n end with their leaf's box, C and N in `box`, `cost` and `count`.
 template <class Warp>
 TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
                            typename Warp::template Lanes<std::int32_t>& leaf,
-                           typename Warp::template Lanes<std::int32_t>& internal) {
+                           typename Warp::template Lanes<std::int32_t>& internal,
+                           typename Warp::template Lanes<Aabb>& box, typename Warp::template Lanes<float>& cost,
+                           typename Warp::template Lanes<std::int32_t>& count) {
     typename Warp::template Lanes<float> key;
+    typename Warp::template Lanes<std::int32_t> child_left, child_right;
+    const auto hold = [&](int lane, std::int32_t node) {
+        const TreeletLeafRead r = read_treelet_leaf(tree, node);
+        leaf[lane] = node;
+        child_left[lane] = r.left;
+        child_right[lane] = r.right;
+        key[lane] = r.key;
+        box[lane] = r.box;
+        cost[lane] = r.cost;
+        count[lane] = r.count;
+    };
     const std::int32_t root_left = tree.left[root], root_right = tree.right[root];
     w.for_each_lane([&](int lane) {
         internal[lane] = lane == 0 ? root : -1;
-        leaf[lane] = lane == 0 ? root_left : (lane == 1 ? root_right : -1);
-        key[lane] = leaf[lane] >= 0 ? expansion_key(tree, leaf[lane]) : -1.0f;
+        leaf[lane] = -1;
+        key[lane] = -1.0f;
+        if (lane < 2) hold(lane, lane == 0 ? root_left : root_right);
     });
     typename Warp::template Lanes<bool> is_best;
     for (int leaves = 2; leaves < n; ++leaves) {
         const typename Warp::template Lanes<float> best_key = w.reduce_max(key, Warp::kWidth);
         w.for_each_lane([&](int lane) { is_best[lane] = lane < leaves && key[lane] == best_key[lane]; });
-        // No lane holds the maximum only when a key is NaN (a NaN box the input check rejects after the fact
-        // on a GPU): lane 0 then keeps every index inside the tree.
+        // No lane holds the maximum only when a key is NaN: lane 0 is then expanded.
         const std::uint32_t votes = w.ballot(is_best);
         const int best = votes != 0 ? lowest_lane(votes) : 0;
         const std::int32_t node = w.broadcast(leaf, best);
-        const std::int32_t node_left = tree.left[node], node_right = tree.right[node];
+        const std::int32_t node_left = w.broadcast(child_left, best), node_right = w.broadcast(child_right, best);
         w.for_each_lane([&](int lane) {
             if (lane == leaves - 1) internal[lane] = node;
-            if (lane == best || lane == leaves) {
-                leaf[lane] = lane == best ? node_left : node_right;
-                key[lane] = expansion_key(tree, leaf[lane]);
-            }
+            if (lane == best || lane == leaves) hold(lane, lane == best ? node_left : node_right);
         });
     }
 }
