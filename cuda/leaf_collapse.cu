@@ -5,6 +5,7 @@
 #include "bottom_up_walk.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
+#include "cuda_warp.cuh"
 #include "device_scan.cuh"
 #include "launch.cuh"
 #include "leaf_collapse.cuh"
@@ -24,23 +25,28 @@ __global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals
     }
 }
 
-/// Visits the leaves of the subtree under `root` left to right without a stack (parent links lead back).
-template <class Visit>
-__device__ void for_each_leaf(const TreeView& t, std::int32_t root, Visit visit) {
-    std::int32_t c = root;
-    while (true) {
-        while (!t.is_leaf(c)) c = t.left[c];
-        visit(t.leaf_prim[c - (t.m - 1)]);
-        while (c != root && t.right[t.parent[c]] == c) c = t.parent[c];
-        if (c == root) return;
-        c = t.right[t.parent[c]];
+/// Writes the triangles of the n references under intermediate node v to ids, in no particular order (the
+/// leaf sorts them). Depth first, one dependent load per internal node: finished leaves are filed from the
+/// front, the right subtrees still to visit stacked at the back; the two never meet, as each stacked subtree
+/// holds a leaf not yet filed.
+__device__ void gather(const TreeView& t, std::int32_t v, std::int32_t n, std::int32_t* ids) {
+    std::int32_t filed = 0, top = n;
+    for (std::int32_t c = v;;) {
+        while (!t.is_leaf(c)) {
+            ids[--top] = t.right[c];
+            c = t.left[c];
+        }
+        ids[filed++] = c;
+        if (top == n) break;
+        c = ids[top++];
     }
+    for (std::int32_t k = 0; k < n; ++k) ids[k] = t.leaf_prim[ids[k] - (t.m - 1)];
 }
 
 struct LargeLeaves {
     std::int32_t* count;
     std::int32_t* node;   ///< final node of each large leaf
-    std::int32_t* begin;  ///< its range in `gathered`
+    std::int32_t* begin;  ///< its range in the slots
     std::int32_t* end;
 };
 
@@ -49,26 +55,35 @@ struct EmitArgs {
     const std::int32_t* final_size;
     std::int32_t num_final;
     Aabb* box;
-    std::int32_t* left;  ///< also the mailbox: the intermediate node of final node i, -1 until handed over
-    std::int32_t* right;
-    std::int32_t* prim_start;
+    std::int32_t* left;   ///< also node i's mailbox: its intermediate node, -1 until handed over from another warp
+    std::int32_t* right;  ///< also, with the mailbox, node i's depth
+    std::int32_t* prim_start;  ///< also, with the mailbox, node i's reference offset
     std::int32_t* prim_count;
-    std::int32_t* gathered;
+    /// One slot per reference, where each final leaf's triangles go. In a tree numbered by leaf ranges this
+    /// is t.leaf_prim itself (`in_place`): a leaf's references are the leaves from its offset on.
+    std::int32_t* slots;
+    bool in_place;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
     std::int32_t* next_index;  ///< the first index no warp has claimed yet, 0 at launch
+    std::int32_t* depth;       ///< the tree's depth, 0 at launch
 };
 
 using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
 
-/// A final leaf: its references, sorted with repeats merged (large ones are sorted later by CUB).
+/// What a final node gets from its parent: its intermediate node, reference offset and depth.
+struct Handoff {
+    std::int32_t node, start, depth;
+};
+
+/// Final leaf i of intermediate node v: its references, sorted with repeats merged (large ones are sorted
+/// later by CUB).
 __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std::int32_t start) {
     a.left[i] = a.right[i] = -1;
     const std::int32_t n = a.t.count[v];
-    std::int32_t* out = a.gathered + start;
+    std::int32_t* out = a.slots + start;
     if (n > kThreadSortMax) {
-        std::int32_t k = 0;
-        for_each_leaf(a.t, v, [&](std::int32_t prim) { out[k++] = prim; });
+        if (!a.in_place) gather(a.t, v, n, out);
         const std::int32_t j = atomicAdd(a.large.count, 1);
         a.large.node[j] = i;
         a.large.begin[j] = start;
@@ -78,8 +93,10 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
         return;
     }
     std::int32_t buf[kThreadSortMax];
-    std::int32_t k = 0;
-    for_each_leaf(a.t, v, [&](std::int32_t prim) { buf[k++] = prim; });
+    if (a.in_place)
+        for (std::int32_t k = 0; k < n; ++k) buf[k] = out[k];
+    else
+        gather(a.t, v, n, buf);
     for (std::int32_t b = 1; b < n; ++b) {
         const std::int32_t prim = buf[b];
         std::int32_t j = b;
@@ -93,65 +110,134 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
     if (a.freed) a.freed[i] = n - unique;
 }
 
-/// Emits final node i once its parent has handed it intermediate node v through the mailbox.
-__device__ void emit_node(const EmitArgs& a, std::int32_t i) {
-    std::int32_t v = 0, start = 0;
-    if (i == 0) {
-        a.prim_start[0] = 0;
-    } else {
-        Mailbox mailbox(a.left[i]);
-        while ((v = mailbox.load(::cuda::memory_order_acquire)) < 0) {
+/// Hands final nodes index[0] and index[1] (children of a node of the warp's batch from `base` on) what
+/// they get: a child in the batch through its shared slot, read after the warp's next __syncwarp; any
+/// other through its mailbox, the offset and depth released before it.
+__device__ void hand_over(const EmitArgs& a, Handoff* shared_slot, std::int32_t base, const std::int32_t (&index)[2],
+                          const Handoff (&kid)[2]) {
+    bool to_mailbox = false;
+    for (int s = 0; s < 2; ++s) {
+        const std::int32_t c = index[s];
+        if (c - base < kWarpWidth) {
+            shared_slot[c - base] = kid[s];
+        } else {
+            a.prim_start[c] = kid[s].start;
+            a.right[c] = kid[s].depth;
+            to_mailbox = true;
         }
-        start = a.prim_start[i];
     }
-    a.box[i] = a.t.box[v];
-    if (final_size_of(a.t, a.final_size, v) == 1) {
-        emit_leaf(a, i, v, start);
-        return;
-    }
-    const std::int32_t l = a.t.left[v], r = a.t.right[v];
-    const std::int32_t li = i + 1, ri = li + final_size_of(a.t, a.final_size, l);
-    a.left[i] = li;
-    a.right[i] = ri;
-    a.prim_count[i] = 0;
-    if (a.freed) a.freed[i] = 0;
-    a.prim_start[li] = start;
-    a.prim_start[ri] = start + a.t.count[l];
-    Mailbox(a.left[li]).store(l, ::cuda::memory_order_release);
-    Mailbox(a.left[ri]).store(r, ::cuda::memory_order_release);
+    if (!to_mailbox) return;
+    ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
+    for (int s = 0; s < 2; ++s)
+        if (index[s] - base >= kWarpWidth) Mailbox(a.left[index[s]]).store(kid[s].node, ::cuda::memory_order_relaxed);
 }
+
+/// Backoff of a warp that found nothing to do, in ns (__nanosleep sleeps up to twice as long).
+constexpr unsigned kFirstSleep = 32, kLongestSleep = 512;
 
 /// Emits the final nodes in pre-order. Each warp claims the next 32 indices from a counter, so indices are
-/// claimed in increasing order and only by threads already running; a node's parent has a smaller index, so
-/// the smallest index claimed and not yet emitted can always proceed, however many blocks are resident.
+/// claimed in increasing order and only by warps already running. Its lanes, one index each, then go
+/// round a loop together until every lane is done: each round, lanes that hold their intermediate node
+/// hand their children theirs (the left child is i + 1, the right one follows the left's subtree), and
+/// lanes still waiting look in their shared slot and poll their mailbox (a relaxed load; the acquire fence
+/// only once the node is there). A parent has a smaller index than its children, so the smallest index
+/// claimed and not yet handed on always gets its node: from an earlier batch, released by a warp that has
+/// run past it, or from a lane of its own batch in an earlier round. This holds however many blocks are
+/// resident. A chain of nodes within one batch, such as a left spine, costs a round per node and no trip
+/// through global memory. The node's arrays, and a leaf's references, are written after the loop, off
+/// the chain that later batches wait on.
 __global__ void emit_tree(EmitArgs a) {
-    constexpr std::int32_t kWarpSize = 32;
-    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpSize;
+    __shared__ Handoff block_slots[kBlockSize];
+    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpWidth;
+    Handoff* const shared_slot = block_slots + (static_cast<std::int32_t>(threadIdx.x) - lane);
+    std::int32_t deepest = 0;
     for (;;) {
         std::int32_t base = 0;
-        if (lane == 0) base = atomicAdd(a.next_index, kWarpSize);
-        base = __shfl_sync(0xffffffffu, base, 0);
-        if (base >= a.num_final) return;
-        if (base + lane < a.num_final) emit_node(a, base + lane);
+        if (lane == 0) base = atomicAdd(a.next_index, kWarpWidth);
+        base = __shfl_sync(kFullMask, base, 0);
+        if (base >= a.num_final) break;
+        const std::int32_t i = base + lane;
+        shared_slot[lane].node = -1;
+        __syncwarp();
+
+        Handoff own{i == 0 ? 0 : -1, 0, 0};
+        bool done = i >= a.num_final;
+        std::int32_t right_child = -1;  // stays -1 for a final leaf
+        for (unsigned sleep_ns = 0;;) {
+            std::int32_t polled = -1;
+            if (!done && own.node < 0) polled = Mailbox(a.left[i]).load(::cuda::memory_order_relaxed);
+            const bool emits = !done && own.node >= 0;
+            if (emits) {
+                const std::int32_t v = own.node;
+                std::int32_t size = 1, l = 0, r = 0;
+                if (!a.t.is_leaf(v)) {
+                    size = a.final_size[v];
+                    l = a.t.left[v];
+                    r = a.t.right[v];
+                }
+                if (size > 1) {
+                    right_child = i + 1 + final_size_of(a.t, a.final_size, l);
+                    hand_over(a, shared_slot, base, {i + 1, right_child},
+                              {{l, own.start, own.depth + 1}, {r, own.start + a.t.count[l], own.depth + 1}});
+                }
+                done = true;
+            }
+            __syncwarp();
+            bool took = false;
+            if (!done) {
+                if (polled >= 0) {
+                    ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
+                    own = {polled, a.prim_start[i], a.right[i]};
+                    took = true;
+                } else if (shared_slot[lane].node >= 0) {
+                    own = shared_slot[lane];
+                    took = true;
+                }
+            }
+            if (__ballot_sync(kFullMask, !done) == 0u) break;
+            if (__any_sync(kFullMask, emits || took)) {
+                sleep_ns = 0;
+            } else {
+                sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
+                __nanosleep(sleep_ns);
+            }
+        }
+
+        if (i < a.num_final) {
+            a.box[i] = a.t.box[own.node];
+            a.prim_start[i] = own.start;
+            deepest = max(deepest, own.depth);
+            if (right_child < 0) {
+                emit_leaf(a, i, own.node, own.start);
+            } else {
+                a.left[i] = i + 1;
+                a.right[i] = right_child;
+                a.prim_count[i] = 0;
+                if (a.freed) a.freed[i] = 0;
+            }
+        }
     }
+    // Every internal node has a deeper leaf, so the deepest node is the depth (0 for a single leaf).
+    deepest = __reduce_max_sync(kFullMask, deepest);
+    if (lane == 0) atomicMax(a.depth, deepest);
 }
 
-/// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `gathered`.
+/// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `slots`.
 __global__ void merge_large_leaves(std::int32_t capacity, LargeLeaves large, const std::int32_t* sorted,
-                                   std::int32_t* gathered, std::int32_t* prim_count, std::int32_t* freed) {
+                                   std::int32_t* slots, std::int32_t* prim_count, std::int32_t* freed) {
     const std::int32_t j = blockIdx.x * blockDim.x + threadIdx.x;
     if (j >= capacity || j >= *large.count) return;
     const std::int32_t b = large.begin[j], e = large.end[j];
     std::int32_t unique = 0;
     for (std::int32_t k = b; k < e; ++k)
-        if (k == b || sorted[k] != sorted[k - 1]) gathered[b + unique++] = sorted[k];
+        if (k == b || sorted[k] != sorted[k - 1]) slots[b + unique++] = sorted[k];
     prim_count[large.node[j]] = unique;
     if (freed) freed[large.node[j]] = (e - b) - unique;
 }
 
 /// Moves every range left by the slots freed before it (a node's subtree follows it in pre-order).
 __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed_inclusive, const std::int32_t* freed,
-                               const std::int32_t* left, const std::int32_t* gathered, std::int32_t* prim_start,
+                               const std::int32_t* left, const std::int32_t* slots, std::int32_t* prim_start,
                                const std::int32_t* prim_count, std::int32_t* prim_ids) {
     const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     if (i >= num_final) return;
@@ -159,7 +245,7 @@ __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed
     const std::int32_t new_start = old_start - (freed_inclusive[i] - freed[i]);
     prim_start[i] = new_start;
     if (left[i] < 0)
-        for (std::int32_t k = 0; k < prim_count[i]; ++k) prim_ids[new_start + k] = gathered[old_start + k];
+        for (std::int32_t k = 0; k < prim_count[i]; ++k) prim_ids[new_start + k] = slots[old_start + k];
 }
 
 /// Blocks of emit_tree that fit on the device at once: more would only claim indices after these.
@@ -176,18 +262,18 @@ unsigned resident_emit_blocks() {
 }
 
 void sort_large_leaves(std::int32_t capacity, const LargeLeaves& large, std::int32_t m, DeviceBvh& out,
-                       std::int32_t* gathered, std::int32_t* freed) {
+                       std::int32_t* slots, std::int32_t* freed) {
     cudaStream_t s = backend_stream();
     DeviceBuffer<std::int32_t> sorted(m, "sorted large leaves");
     std::size_t bytes = 0;
-    check(cub::DeviceSegmentedSort::SortKeys(nullptr, bytes, gathered, sorted.data(), m, capacity, large.begin,
+    check(cub::DeviceSegmentedSort::SortKeys(nullptr, bytes, slots, sorted.data(), m, capacity, large.begin,
                                              large.end, s),
           "cub::DeviceSegmentedSort");
     DeviceBuffer<unsigned char> temp(bytes, "segmented sort temporaries");
-    check(cub::DeviceSegmentedSort::SortKeys(temp.data(), bytes, gathered, sorted.data(), m, capacity, large.begin,
+    check(cub::DeviceSegmentedSort::SortKeys(temp.data(), bytes, slots, sorted.data(), m, capacity, large.begin,
                                              large.end, s),
           "cub::DeviceSegmentedSort");
-    merge_large_leaves<<<blocks_for(capacity), kBlockSize, 0, s>>>(capacity, large, sorted.data(), gathered,
+    merge_large_leaves<<<blocks_for(capacity), kBlockSize, 0, s>>>(capacity, large, sorted.data(), slots,
                                                                    out.prim_count.data(), freed);
     check_launch("merge_large_leaves");
 }
@@ -236,7 +322,12 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
     out.prim_start = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.prim_count = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.num_nodes = static_cast<std::size_t>(num_final);
-    DeviceBuffer<std::int32_t> gathered(m, "gathered references");
+    out.trace.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
+    // The LBVH's tree as built (the one whose collapse its fit planned) is numbered by leaf ranges: its
+    // leaves' triangles are sorted where they lie, and the tree's array becomes the output's.
+    const bool in_place = planned_large_bound != nullptr;
+    DeviceBuffer<std::int32_t> slots =
+        in_place ? std::move(tree.leaf_prim) : DeviceBuffer<std::int32_t>(m, "gathered references");
     DeviceBuffer<std::int32_t> freed(may_repeat ? num_final : 0, "merged slots");
     DeviceBuffer<std::int32_t> large_buf(1 + 3 * static_cast<std::size_t>(large_bound), "large leaves");
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
@@ -244,17 +335,19 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
     DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
     check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
+    check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
     check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
     const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
     emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
                                              out.right.data(), out.prim_start.data(), out.prim_count.data(),
-                                             gathered.data(), freed.data(), large, next_index.data()});
+                                             slots.data(), in_place, freed.data(), large, next_index.data(),
+                                             out.trace.depth.data()});
     check_launch("emit_tree");
-    if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, gathered.data(), freed.data());
+    if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());
 
     out.num_references = static_cast<std::size_t>(m);
     if (!may_repeat) {  // every reference is another triangle: nothing merged, nothing to compact
-        out.prim_ids = std::move(gathered);
+        out.prim_ids = std::move(slots);
         return;
     }
     DeviceBuffer<std::int32_t> freed_inclusive(num_final, "merged slot sums");
@@ -266,12 +359,12 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
     synchronize("reading the merged slots");
     out.num_references = static_cast<std::size_t>(m - total_freed);
     if (total_freed == 0) {
-        out.prim_ids = std::move(gathered);
+        out.prim_ids = std::move(slots);
         return;
     }
     out.prim_ids = DeviceBuffer<std::int32_t>(out.num_references, "BVH triangle ids");
     compact_ranges<<<blocks_for(num_final), kBlockSize, 0, s>>>(num_final, freed_inclusive.data(), freed.data(),
-                                                                out.left.data(), gathered.data(), out.prim_start.data(),
+                                                                out.left.data(), slots.data(), out.prim_start.data(),
                                                                 out.prim_count.data(), out.prim_ids.data());
     check_launch("compact_ranges");
 }

@@ -50,24 +50,11 @@ __global__ void internal_flags(const std::int32_t* left, std::int32_t n, std::in
     if (i < n) flag[i] = left[i] >= 0;
 }
 
-/// Node i's parent's link to it, for the depth: parent[c] for both children of every internal node.
-__global__ void link_parents(const std::int32_t* left, const std::int32_t* right, std::int32_t n,
-                             std::int32_t* parent) {
-    const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= n) return;
-    if (i == 0) parent[0] = -1;
-    if (left[i] >= 0) {
-        parent[left[i]] = i;
-        parent[right[i]] = i;
-    }
-}
-
 /// Internal node i into slot index[i]: its children's boxes, and for each child a node slot or a leaf's range.
 /// A single-leaf tree gets one node holding the leaf beside an empty box no ray enters.
 __global__ void fill_nodes(const Aabb* box, const std::int32_t* left, const std::int32_t* right,
                            const std::int32_t* prim_start, const std::int32_t* prim_count,
-                           const std::int32_t* index, const std::int32_t* parent, std::int32_t n, TraceNode* out,
-                           std::int32_t* depth) {
+                           const std::int32_t* index, std::int32_t n, TraceNode* out) {
     const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     if (i >= n) return;
     if (n == 1) {
@@ -75,15 +62,9 @@ __global__ void fill_nodes(const Aabb* box, const std::int32_t* left, const std:
         set_child_box(root, 0, box[0]);
         set_child_box(root, 1, Aabb::empty());
         out[0] = root;
-        *depth = 0;
         return;
     }
-    if (left[i] < 0) {  // a leaf: its depth is the edges up to the root (Bvh::depth() is their maximum)
-        std::int32_t d = 0;
-        for (std::int32_t p = parent[i]; p >= 0; p = parent[p]) ++d;
-        atomicMax(depth, d);
-        return;
-    }
+    if (left[i] < 0) return;
     TraceNode node;
     const std::int32_t kids[2] = {left[i], right[i]};
     for (int s = 0; s < 2; ++s) {
@@ -109,10 +90,12 @@ void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
     DeviceTrace& out = bvh.trace;
     const auto n = static_cast<std::int32_t>(bvh.num_nodes);
     out.prim_ids = bvh.prim_ids.data();
-    out.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
     cudaStream_t s = backend_stream();
-    check(cudaMemsetAsync(out.depth.data(), 0, sizeof(std::int32_t), s), "tree depth");
-    if (n == 0) return;
+    if (n == 0) {  // no collapse ran, or it had no references: depth 0
+        out.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
+        check(cudaMemsetAsync(out.depth.data(), 0, sizeof(std::int32_t), s), "tree depth");
+        return;
+    }
     out.triangles = DeviceBuffer<Triangle>(bvh.num_references, "trace triangles");
     gather_triangles<<<blocks_for(bvh.num_references), kBlockSize, 0, s>>>(
         mesh.vertices, static_cast<std::uint32_t>(mesh.num_vertices < UINT32_MAX ? mesh.num_vertices : UINT32_MAX),
@@ -122,15 +105,13 @@ void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
     // A binary tree of n nodes has (n - 1) / 2 internal ones; the slot of each is the count of internal nodes
     // before it in pre-order (an exclusive scan of the flags).
     out.nodes = DeviceBuffer<TraceNode>(n == 1 ? 1 : static_cast<std::size_t>(n - 1) / 2, "trace nodes");
-    DeviceBuffer<std::int32_t> flag(n, "trace node flags"), index(n, "trace node slots"), parent(n, "node parents");
+    DeviceBuffer<std::int32_t> flag(n, "trace node flags"), index(n, "trace node slots");
     internal_flags<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), n, flag.data());
     check_launch("internal_flags");
     exclusive_sum(flag.data(), index.data(), n);
-    link_parents<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.left.data(), bvh.right.data(), n, parent.data());
-    check_launch("link_parents");
     fill_nodes<<<blocks_for(n), kBlockSize, 0, s>>>(bvh.box.data(), bvh.left.data(), bvh.right.data(),
-                                                    bvh.prim_start.data(), bvh.prim_count.data(), index.data(),
-                                                    parent.data(), n, out.nodes.data(), out.depth.data());
+                                                    bvh.prim_start.data(), bvh.prim_count.data(), index.data(), n,
+                                                    out.nodes.data());
     check_launch("fill_nodes");
 }
 
