@@ -142,7 +142,8 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
             timer.lap("optimize");
         }
         memory.collapse_begins();
-        leaf_collapse(tree, config.sah, may_repeat, large_bound.data(), out, raise_if_bad_input);
+        leaf_collapse(tree, config.sah, may_repeat, config.builder == Builder::Lbvh, large_bound.data(), out,
+                      raise_if_bad_input);
         timer.lap("collapse");
     }
     make_trace_copy(out, mesh);

@@ -28,13 +28,4 @@ __device__ __forceinline__ std::int32_t final_size_of(const TreeView& t, const s
     return t.is_leaf(v) ? 1 : final_size[v];
 }
 
-/// Decides internal node p, of half area `area`, once its children are decided and its C(n) is final.
-__device__ __forceinline__ void plan_collapse(const TreeView& t, std::int32_t p, float area, const SahParams& sah,
-                                              const CollapsePlan& plan) {
-    const std::int32_t l = t.left[p], r = t.right[p];
-    const bool as_leaf = prefers_leaf(sah, area, t.count[p], t.cost[l], t.cost[r]);
-    plan.final_size[p] = as_leaf ? 1 : 1 + final_size_of(t, plan.final_size, l) + final_size_of(t, plan.final_size, r);
-    if (as_leaf && t.count[p] > kThreadSortMax) atomicAdd(plan.large_bound, 1);
-}
-
 }  // namespace trbvh::cuda

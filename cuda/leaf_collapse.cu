@@ -15,13 +15,30 @@ namespace trbvh::cuda {
 
 namespace {
 
-/// Bottom-up: the collapse decision of every internal node (collapse_plan.cuh).
+/// Bottom-up: the collapse decision of every internal node (collapse_plan.cuh), once the tree and its C(n)
+/// are final. Thread k walks up from leaf k carrying the C(n) and final size of the node it comes from; a
+/// parent's children, parent, N and area are read before its counter, only the sibling's size after it.
 __global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
-    for (std::int32_t p = t.parent[t.m - 1 + k]; p >= 0; p = t.parent[p]) {
+    std::int32_t node = t.m - 1 + k, size = 1;
+    float cost = t.cost[node];
+    for (std::int32_t p = t.parent[node]; p >= 0;) {
+        const std::int32_t l = t.left[p], r = t.right[p], up = t.parent[p], count = t.count[p];
+        const float area = t.area[p], own_cost = t.cost[p];
+        const bool from_left = l == node;
+        const std::int32_t sibling = from_left ? r : l;
+        const float sibling_cost = t.cost[sibling];
         if (!second_arrival(arrivals, p)) return;
-        plan_collapse(t, p, t.area[p], sah, plan);
+        const std::int32_t sibling_size = final_size_of(t, plan.final_size, sibling);
+        const bool as_leaf = from_left ? prefers_leaf(sah, area, count, cost, sibling_cost)
+                                       : prefers_leaf(sah, area, count, sibling_cost, cost);
+        size = as_leaf ? 1 : 1 + size + sibling_size;  // final sizes add up in either order
+        plan.final_size[p] = size;
+        if (as_leaf && count > kThreadSortMax) atomicAdd(plan.large_bound, 1);
+        node = p;
+        cost = own_cost;
+        p = up;
     }
 }
 
@@ -195,6 +212,7 @@ __global__ void emit_tree(EmitArgs a) {
                 }
             }
             if (__ballot_sync(kFullMask, !done) == 0u) break;
+            __syncwarp();  // this round's reads of the slots come before the next round's writes
             if (__any_sync(kFullMask, emits || took)) {
                 sleep_ns = 0;
             } else {
@@ -280,7 +298,8 @@ void sort_large_leaves(std::int32_t capacity, const LargeLeaves& large, std::int
 
 }  // namespace
 
-void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, const std::int32_t* planned_large_bound,
+void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool numbered_by_ranges,
+                   const std::int32_t* planned_large_bound,
                    DeviceBvh& out, const std::function<void()>& after_first_sync) {
     const TreeView t = tree.view();
     const std::int32_t m = t.m;
@@ -323,9 +342,9 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, cons
     out.prim_count = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.num_nodes = static_cast<std::size_t>(num_final);
     out.trace.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
-    // The LBVH's tree as built (the one whose collapse its fit planned) is numbered by leaf ranges: its
-    // leaves' triangles are sorted where they lie, and the tree's array becomes the output's.
-    const bool in_place = planned_large_bound != nullptr;
+    // A tree numbered by leaf ranges: its leaves' triangles are sorted where they lie, and the tree's array
+    // becomes the output's.
+    const bool in_place = numbered_by_ranges;
     DeviceBuffer<std::int32_t> slots =
         in_place ? std::move(tree.leaf_prim) : DeviceBuffer<std::int32_t>(m, "gathered references");
     DeviceBuffer<std::int32_t> freed(may_repeat ? num_final : 0, "merged slots");

@@ -20,14 +20,16 @@
 
 namespace trbvh::cuda {
 
-/// `may_repeat`: whether a triangle can have several references (pre-splitting). `planned_large_bound`:
-/// when the fit has already decided the collapse (collapse_plan.cuh), its bound of large leaves in device
-/// memory; null to decide here. A planned tree is the LBVH's as built, numbered by leaf ranges (Karras 2012):
-/// its leaves under a node are consecutive, so each final leaf's triangles are sorted where they lie and the
-/// tree's leaf_prim becomes the output's prim_ids. `after_first_sync` runs right after the first host
-/// synchronization (the input check waits for it). Frees the tree's costs and reuses its areas once read,
-/// before the output is allocated. Leaves the tree's depth in out.trace.depth.
-void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, const std::int32_t* planned_large_bound,
+/// `may_repeat`: whether a triangle can have several references (pre-splitting). `numbered_by_ranges`:
+/// whether the tree is the LBVH's as built, numbered by leaf ranges (Karras 2012): its leaves under a node
+/// are consecutive, so each final leaf's triangles are sorted where they lie and the tree's leaf_prim
+/// becomes the output's prim_ids. `planned_large_bound`: when the fit has already decided the collapse
+/// (collapse_plan.cuh), its bound of large leaves in device memory; null to decide here.
+/// `after_first_sync` runs right after the first host synchronization (the input check waits for it).
+/// Frees the tree's costs and reuses its areas once read, before the output is allocated. Leaves the
+/// tree's depth in out.trace.depth.
+void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool numbered_by_ranges,
+                   const std::int32_t* planned_large_bound,
                    DeviceBvh& out, const std::function<void()>& after_first_sync);
 
 }  // namespace trbvh::cuda
