@@ -67,14 +67,19 @@ struct LargeLeaves {
     std::int32_t* end;
 };
 
+/// A final node to emit: its index, intermediate node, reference offset and depth. The right children wait
+/// in a queue; `node` is -1 until the entry is filled.
+struct Pending {
+    std::int32_t index, node, start, depth;
+};
+
 struct EmitArgs {
     TreeView t;
     const std::int32_t* final_size;
-    std::int32_t num_final;
     Aabb* box;
-    std::int32_t* left;   ///< also node i's mailbox: its intermediate node, -1 until handed over from another warp
-    std::int32_t* right;  ///< also, with the mailbox, node i's depth
-    std::int32_t* prim_start;  ///< also, with the mailbox, node i's reference offset
+    std::int32_t* left;
+    std::int32_t* right;
+    std::int32_t* prim_start;
     std::int32_t* prim_count;
     /// One slot per reference, where each final leaf's triangles go. In a tree numbered by leaf ranges this
     /// is t.leaf_prim itself (`in_place`): a leaf's references are the leaves from its offset on.
@@ -82,16 +87,14 @@ struct EmitArgs {
     bool in_place;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
-    std::int32_t* next_index;  ///< the first index no warp has claimed yet, 0 at launch
-    std::int32_t* depth;       ///< the tree's depth, 0 at launch
+    Pending* queue;           ///< one entry per internal final node (its right child), in the order pushed
+    std::int32_t queue_size;  ///< the number of internal final nodes
+    std::int32_t* claimed;    ///< queue entries claimed by lanes so far, 0 at launch
+    std::int32_t* pushed;     ///< queue entries pushed so far, 0 at launch
+    std::int32_t* depth;      ///< the tree's depth, 0 at launch
 };
 
-using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
-
-/// What a final node gets from its parent: its intermediate node, reference offset and depth.
-struct Handoff {
-    std::int32_t node, start, depth;
-};
+using QueueFlag = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
 
 /// Final leaf i of intermediate node v: its references, sorted with repeats merged (large ones are sorted
 /// later by CUB).
@@ -127,117 +130,107 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
     if (a.freed) a.freed[i] = n - unique;
 }
 
-/// Hands final nodes index[0] and index[1] (children of a node of the warp's batch from `base` on) what
-/// they get: a child in the batch through its shared slot, read after the warp's next __syncwarp; any
-/// other through its mailbox, the offset and depth released before it.
-__device__ void hand_over(const EmitArgs& a, Handoff* shared_slot, std::int32_t base, const std::int32_t (&index)[2],
-                          const Handoff (&kid)[2]) {
-    bool to_mailbox = false;
-    for (int s = 0; s < 2; ++s) {
-        const std::int32_t c = index[s];
-        if (c - base < kWarpWidth) {
-            shared_slot[c - base] = kid[s];
-        } else {
-            a.prim_start[c] = kid[s].start;
-            a.right[c] = kid[s].depth;
-            to_mailbox = true;
-        }
-    }
-    if (!to_mailbox) return;
-    ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
-    for (int s = 0; s < 2; ++s)
-        if (index[s] - base >= kWarpWidth) Mailbox(a.left[index[s]]).store(kid[s].node, ::cuda::memory_order_relaxed);
-}
-
 /// Backoff of a warp that found nothing to do, in ns (__nanosleep sleeps up to twice as long).
 constexpr unsigned kFirstSleep = 32, kLongestSleep = 512;
 
-/// Emits the final nodes in pre-order. Each warp claims the next 32 indices from a counter, so indices are
-/// claimed in increasing order and only by warps already running. Its lanes, one index each, then go
-/// round a loop together until every lane is done: each round, lanes that hold their intermediate node
-/// hand their children theirs (the left child is i + 1, the right one follows the left's subtree), and
-/// lanes still waiting look in their shared slot and poll their mailbox (a relaxed load; the acquire fence
-/// only once the node is there). A parent has a smaller index than its children, so the smallest index
-/// claimed and not yet handed on always gets its node: from an earlier batch, released by a warp that has
-/// run past it, or from a lane of its own batch in an earlier round. This holds however many blocks are
-/// resident. A chain of nodes within one batch, such as a left spine, costs a round per node and no trip
-/// through global memory. The node's arrays, and a leaf's references, are written after the loop, off
-/// the chain that later batches wait on.
-__global__ void emit_tree(EmitArgs a) {
-    __shared__ Handoff block_slots[kBlockSize];
-    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpWidth;
-    Handoff* const shared_slot = block_slots + (static_cast<std::int32_t>(threadIdx.x) - lane);
-    std::int32_t deepest = 0;
-    for (;;) {
-        std::int32_t base = 0;
-        if (lane == 0) base = atomicAdd(a.next_index, kWarpWidth);
-        base = __shfl_sync(kFullMask, base, 0);
-        if (base >= a.num_final) break;
-        const std::int32_t i = base + lane;
-        shared_slot[lane].node = -1;
-        __syncwarp();
+/// The lanes below this one in the warp.
+__device__ __forceinline__ unsigned lanes_below() {
+    unsigned mask;
+    asm("mov.u32 %0, %%lanemask_lt;" : "=r"(mask));
+    return mask;
+}
 
-        Handoff own{i == 0 ? 0 : -1, 0, 0};
-        bool done = i >= a.num_final;
-        std::int32_t right_child = -1;  // stays -1 for a final leaf
-        for (unsigned sleep_ns = 0;;) {
-            std::int32_t polled = -1;
-            if (!done && own.node < 0) polled = Mailbox(a.left[i]).load(::cuda::memory_order_relaxed);
-            const bool emits = !done && own.node >= 0;
-            if (emits) {
-                const std::int32_t v = own.node;
-                std::int32_t size = 1, l = 0, r = 0;
-                if (!a.t.is_leaf(v)) {
-                    size = a.final_size[v];
-                    l = a.t.left[v];
-                    r = a.t.right[v];
-                }
-                if (size > 1) {
-                    right_child = i + 1 + final_size_of(a.t, a.final_size, l);
-                    hand_over(a, shared_slot, base, {i + 1, right_child},
-                              {{l, own.start, own.depth + 1}, {r, own.start + a.t.count[l], own.depth + 1}});
-                }
-                done = true;
-            }
-            __syncwarp();
-            bool took = false;
-            if (!done) {
-                if (polled >= 0) {
-                    ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
-                    own = {polled, a.prim_start[i], a.right[i]};
-                    took = true;
-                } else if (shared_slot[lane].node >= 0) {
-                    own = shared_slot[lane];
-                    took = true;
-                }
-            }
-            if (__ballot_sync(kFullMask, !done) == 0u) break;
-            __syncwarp();  // this round's reads of the slots come before the next round's writes
-            if (__any_sync(kFullMask, emits || took)) {
-                sleep_ns = 0;
-            } else {
-                sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
-                __nanosleep(sleep_ns);
+/// One queue index per lane in `want` (one atomic for the warp), in lane order from `*counter` on.
+__device__ std::int32_t take_indices(std::int32_t* counter, unsigned want) {
+    const int leader = __ffs(want) - 1;
+    std::int32_t base = 0;
+    if (static_cast<int>(threadIdx.x % kWarpWidth) == leader) base = atomicAdd(counter, __popc(want));
+    base = __shfl_sync(kFullMask, base, leader);
+    return base + __popc(want & lanes_below());
+}
+
+/// Emits the final nodes in pre-order positions, top-down. Each lane follows a path down the tree: it
+/// writes its node, goes on to the left child (index i + 1) and pushes the right child (index i + 1 + the
+/// left's final size) onto a queue; after a leaf it takes the next queue entry, waiting until that entry
+/// is filled. Every internal node pushes exactly one entry, so the queue holds queue_size entries and a
+/// lane whose entry lies beyond them is done. Entries are taken in increasing order and only by running
+/// lanes, and an entry is pushed by a lane that never waits while it holds a node, so a lane waits only
+/// on entries that a running lane is filling or will fill: no deadlock, however many blocks are resident.
+/// Each node's values come from its parent alone, so the order in which lanes get to nodes changes no
+/// output. A warp's lanes go round together (one atomic per warp for the entries taken, one for those pushed).
+__global__ void emit_tree(EmitArgs a) {
+    const bool first_lane = blockIdx.x == 0 && threadIdx.x == 0;
+    Pending own{0, first_lane ? 0 : -1, 0, 0};  // the root starts on the grid's first lane
+    std::int32_t waiting_on = -1;               // the queue entry this lane waits for
+    bool done = false;
+    std::int32_t deepest = 0;
+    for (unsigned sleep_ns = 0;;) {
+        const bool idle = !done && own.node < 0 && waiting_on < 0;
+        const unsigned want = __ballot_sync(kFullMask, idle);
+        if (want != 0u) {
+            const std::int32_t e = take_indices(a.claimed, want);
+            if (idle) {
+                waiting_on = e < a.queue_size ? e : -1;
+                done = e >= a.queue_size;
             }
         }
-
-        if (i < a.num_final) {
-            a.box[i] = a.t.box[own.node];
+        bool got = false;
+        if (waiting_on >= 0) {
+            Pending& entry = a.queue[waiting_on];
+            const std::int32_t node = QueueFlag(entry.node).load(::cuda::memory_order_relaxed);
+            if (node >= 0) {
+                ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
+                own = {entry.index, node, entry.start, entry.depth};
+                waiting_on = -1;
+                got = true;
+            }
+        }
+        const bool emits = own.node >= 0;
+        Pending right{};
+        bool push = false;
+        if (emits) {
+            const std::int32_t i = own.index, v = own.node;
+            a.box[i] = a.t.box[v];
             a.prim_start[i] = own.start;
             deepest = max(deepest, own.depth);
-            if (right_child < 0) {
-                emit_leaf(a, i, own.node, own.start);
+            if (final_size_of(a.t, a.final_size, v) == 1) {
+                emit_leaf(a, i, v, own.start);
+                own.node = -1;
             } else {
+                const std::int32_t l = a.t.left[v];
+                right = {i + 1 + final_size_of(a.t, a.final_size, l), a.t.right[v], own.start + a.t.count[l],
+                         own.depth + 1};
                 a.left[i] = i + 1;
-                a.right[i] = right_child;
+                a.right[i] = right.index;
                 a.prim_count[i] = 0;
                 if (a.freed) a.freed[i] = 0;
+                own = {i + 1, l, own.start, own.depth + 1};
+                push = true;
             }
+        }
+        const unsigned pushes = __ballot_sync(kFullMask, push);
+        if (pushes != 0u) {
+            const std::int32_t e = take_indices(a.pushed, pushes);
+            if (push) {
+                Pending& entry = a.queue[e];
+                entry.index = right.index;
+                entry.start = right.start;
+                entry.depth = right.depth;
+                ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
+                QueueFlag(entry.node).store(right.node, ::cuda::memory_order_relaxed);
+            }
+        }
+        if (__all_sync(kFullMask, done)) break;
+        if (__any_sync(kFullMask, emits || got)) {
+            sleep_ns = 0;
+        } else {
+            sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
+            __nanosleep(sleep_ns);
         }
     }
     // Every internal node has a deeper leaf, so the deepest node is the depth (0 for a single leaf).
     deepest = __reduce_max_sync(kFullMask, deepest);
-    if (lane == 0) atomicMax(a.depth, deepest);
+    if (threadIdx.x % kWarpWidth == 0) atomicMax(a.depth, deepest);
 }
 
 /// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `slots`.
@@ -352,15 +345,18 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
                             large_buf.data() + 1 + 2 * large_bound};
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
-    DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
-    check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
+    // A binary tree of num_final nodes has (num_final - 1) / 2 internal ones, each pushing its right child.
+    const std::int32_t queue_size = (num_final - 1) / 2;
+    DeviceBuffer<Pending> queue(queue_size, "collapse queue");
+    if (queue_size > 0) check(cudaMemsetAsync(queue.data(), 0xff, queue.bytes(), s), "collapse queue");
+    DeviceBuffer<std::int32_t> queue_counts(2, "collapse queue counts");
+    check(cudaMemsetAsync(queue_counts.data(), 0, queue_counts.bytes(), s), "collapse queue counts");
     check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
-    check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
     const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
-    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
-                                             out.right.data(), out.prim_start.data(), out.prim_count.data(),
-                                             slots.data(), in_place, freed.data(), large, next_index.data(),
-                                             out.trace.depth.data()});
+    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, out.box.data(), out.left.data(), out.right.data(),
+                                             out.prim_start.data(), out.prim_count.data(), slots.data(), in_place,
+                                             freed.data(), large, queue.data(), queue_size, queue_counts.data(),
+                                             queue_counts.data() + 1, out.trace.depth.data()});
     check_launch("emit_tree");
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());
 
