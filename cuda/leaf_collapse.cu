@@ -87,11 +87,13 @@ struct EmitArgs {
     bool in_place;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
-    Pending* queue;           ///< one entry per internal final node (its right child), in the order pushed
-    std::int32_t queue_size;  ///< the number of internal final nodes
-    std::int32_t* claimed;    ///< queue entries claimed by lanes so far, 0 at launch
-    std::int32_t* pushed;     ///< queue entries pushed so far, 0 at launch
-    std::int32_t* depth;      ///< the tree's depth, 0 at launch
+    std::int32_t num_final;
+    Pending* queue;               ///< right children of the nodes above small subtrees, in the order pushed
+    std::int32_t queue_capacity;  ///< (num_final - 1) / 2 + 1, more than the nodes that push
+    std::int32_t* claimed;        ///< queue entries claimed by lanes so far, 0 at launch
+    std::int32_t* pushed;         ///< queue entries pushed so far, 0 at launch
+    std::int32_t* emitted;        ///< final nodes emitted so far, 0 at launch
+    std::int32_t* depth;          ///< the tree's depth, 0 at launch
 };
 
 using QueueFlag = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
@@ -149,15 +151,59 @@ __device__ std::int32_t take_indices(std::int32_t* counter, unsigned want) {
     return base + __popc(want & lanes_below());
 }
 
-/// Emits the final nodes in pre-order positions, top-down. Each lane follows a path down the tree: it
-/// writes its node, goes on to the left child (index i + 1) and pushes the right child (index i + 1 + the
-/// left's final size) onto a queue; after a leaf it takes the next queue entry, waiting until that entry
-/// is filled. Every internal node pushes exactly one entry, so the queue holds queue_size entries and a
-/// lane whose entry lies beyond them is done. Entries are taken in increasing order and only by running
-/// lanes, and an entry is pushed by a lane that never waits while it holds a node, so a lane waits only
-/// on entries that a running lane is filling or will fill: no deadlock, however many blocks are resident.
-/// Each node's values come from its parent alone, so the order in which lanes get to nodes changes no
-/// output. A warp's lanes go round together (one atomic per warp for the entries taken, one for those pushed).
+/// Final subtrees of up to this many nodes are emitted whole by one lane; a stack of its pending right
+/// children then never holds more than (kLaneSubtree - 1) / 2 of them.
+constexpr std::int32_t kLaneSubtree = 31;
+
+/// Writes final node `p` (of intermediate node p.node) and returns its final size; for an internal node
+/// also its children's entries.
+__device__ std::int32_t emit_node(const EmitArgs& a, const Pending& p, Pending& left, Pending& right) {
+    const std::int32_t i = p.index, v = p.node;
+    a.box[i] = a.t.box[v];
+    a.prim_start[i] = p.start;
+    const std::int32_t size = final_size_of(a.t, a.final_size, v);
+    if (size == 1) {
+        emit_leaf(a, i, v, p.start);
+        return 1;
+    }
+    const std::int32_t l = a.t.left[v];
+    left = {i + 1, l, p.start, p.depth + 1};
+    right = {i + 1 + final_size_of(a.t, a.final_size, l), a.t.right[v], p.start + a.t.count[l], p.depth + 1};
+    a.left[i] = left.index;
+    a.right[i] = right.index;
+    a.prim_count[i] = 0;
+    if (a.freed) a.freed[i] = 0;
+    return size;
+}
+
+/// Emits the final subtree of `root` (at most kLaneSubtree nodes) depth first on this lane; returns the
+/// deepest node's depth.
+__device__ std::int32_t emit_subtree(const EmitArgs& a, Pending node) {
+    Pending stack[(kLaneSubtree - 1) / 2];
+    std::int32_t top = 0, deepest = node.depth;
+    for (;;) {
+        deepest = max(deepest, node.depth);
+        Pending left, right;
+        if (emit_node(a, node, left, right) > 1) {
+            stack[top++] = right;
+            node = left;
+        } else if (top > 0) {
+            node = stack[--top];
+        } else {
+            return deepest;
+        }
+    }
+}
+
+/// Emits the final nodes at their pre-order positions, top-down (each node's index, reference offset and
+/// depth follow from its parent's). A lane holding a node of a final subtree of at most kLaneSubtree nodes
+/// emits that subtree whole; above them it emits the node, goes on to the left child and pushes the right
+/// child onto a queue. A lane with nothing to do takes the next queue entry and waits until it is filled,
+/// or until every node is emitted (a count the warps add to): the entries are filled in the order taken,
+/// and only lanes that hold nodes, which never wait, fill them, so no lane waits on a lane that waits: no
+/// deadlock, however many blocks are resident. Each node's values come from its parent alone, so the
+/// order in which lanes get to nodes changes no output. A warp's lanes go round together, with one atomic
+/// per warp and round for the entries taken, one for those pushed and one for the nodes emitted.
 __global__ void emit_tree(EmitArgs a) {
     const bool first_lane = blockIdx.x == 0 && threadIdx.x == 0;
     Pending own{0, first_lane ? 0 : -1, 0, 0};  // the root starts on the grid's first lane
@@ -170,8 +216,8 @@ __global__ void emit_tree(EmitArgs a) {
         if (want != 0u) {
             const std::int32_t e = take_indices(a.claimed, want);
             if (idle) {
-                waiting_on = e < a.queue_size ? e : -1;
-                done = e >= a.queue_size;
+                done = e >= a.queue_capacity;
+                waiting_on = done ? -1 : e;
             }
         }
         bool got = false;
@@ -183,28 +229,26 @@ __global__ void emit_tree(EmitArgs a) {
                 own = {entry.index, node, entry.start, entry.depth};
                 waiting_on = -1;
                 got = true;
+            } else if (QueueFlag(*a.emitted).load(::cuda::memory_order_relaxed) == a.num_final) {
+                waiting_on = -1;
+                done = true;
             }
         }
         const bool emits = own.node >= 0;
+        std::int32_t emitted = 0;
         Pending right{};
         bool push = false;
         if (emits) {
-            const std::int32_t i = own.index, v = own.node;
-            a.box[i] = a.t.box[v];
-            a.prim_start[i] = own.start;
             deepest = max(deepest, own.depth);
-            if (final_size_of(a.t, a.final_size, v) == 1) {
-                emit_leaf(a, i, v, own.start);
+            if (final_size_of(a.t, a.final_size, own.node) <= kLaneSubtree) {
+                emitted = final_size_of(a.t, a.final_size, own.node);
+                deepest = max(deepest, emit_subtree(a, own));
                 own.node = -1;
             } else {
-                const std::int32_t l = a.t.left[v];
-                right = {i + 1 + final_size_of(a.t, a.final_size, l), a.t.right[v], own.start + a.t.count[l],
-                         own.depth + 1};
-                a.left[i] = i + 1;
-                a.right[i] = right.index;
-                a.prim_count[i] = 0;
-                if (a.freed) a.freed[i] = 0;
-                own = {i + 1, l, own.start, own.depth + 1};
+                Pending left;
+                emit_node(a, own, left, right);
+                emitted = 1;
+                own = left;
                 push = true;
             }
         }
@@ -220,6 +264,8 @@ __global__ void emit_tree(EmitArgs a) {
                 QueueFlag(entry.node).store(right.node, ::cuda::memory_order_relaxed);
             }
         }
+        const std::int32_t warp_emitted = __reduce_add_sync(kFullMask, emitted);
+        if (warp_emitted > 0 && threadIdx.x % kWarpWidth == 0) atomicAdd(a.emitted, warp_emitted);
         if (__all_sync(kFullMask, done)) break;
         if (__any_sync(kFullMask, emits || got)) {
             sleep_ns = 0;
@@ -345,18 +391,19 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
                             large_buf.data() + 1 + 2 * large_bound};
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
-    // A binary tree of num_final nodes has (num_final - 1) / 2 internal ones, each pushing its right child.
-    const std::int32_t queue_size = (num_final - 1) / 2;
-    DeviceBuffer<Pending> queue(queue_size, "collapse queue");
-    if (queue_size > 0) check(cudaMemsetAsync(queue.data(), 0xff, queue.bytes(), s), "collapse queue");
-    DeviceBuffer<std::int32_t> queue_counts(2, "collapse queue counts");
+    // A binary tree of num_final nodes has (num_final - 1) / 2 internal ones; only some of them push.
+    const std::int32_t queue_capacity = (num_final - 1) / 2 + 1;
+    DeviceBuffer<Pending> queue(queue_capacity, "collapse queue");
+    check(cudaMemsetAsync(queue.data(), 0xff, queue.bytes(), s), "collapse queue");
+    DeviceBuffer<std::int32_t> queue_counts(3, "collapse queue counts");  // claimed, pushed, emitted
     check(cudaMemsetAsync(queue_counts.data(), 0, queue_counts.bytes(), s), "collapse queue counts");
     check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
     const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
     emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, out.box.data(), out.left.data(), out.right.data(),
                                              out.prim_start.data(), out.prim_count.data(), slots.data(), in_place,
-                                             freed.data(), large, queue.data(), queue_size, queue_counts.data(),
-                                             queue_counts.data() + 1, out.trace.depth.data()});
+                                             freed.data(), large, num_final, queue.data(), queue_capacity,
+                                             queue_counts.data(), queue_counts.data() + 1, queue_counts.data() + 2,
+                                             out.trace.depth.data()});
     check_launch("emit_tree");
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());
 
