@@ -67,19 +67,14 @@ struct LargeLeaves {
     std::int32_t* end;
 };
 
-/// A final node to emit: its index, intermediate node, reference offset and depth. The right children wait
-/// in a queue; `node` is -1 until the entry is filled.
-struct Pending {
-    std::int32_t index, node, start, depth;
-};
-
 struct EmitArgs {
     TreeView t;
     const std::int32_t* final_size;
+    std::int32_t num_final;
     Aabb* box;
-    std::int32_t* left;
-    std::int32_t* right;
-    std::int32_t* prim_start;
+    std::int32_t* left;   ///< also node i's mailbox: its intermediate node, -1 until handed over from another warp
+    std::int32_t* right;  ///< also, with the mailbox, node i's depth
+    std::int32_t* prim_start;  ///< also, with the mailbox, node i's reference offset
     std::int32_t* prim_count;
     /// One slot per reference, where each final leaf's triangles go. In a tree numbered by leaf ranges this
     /// is t.leaf_prim itself (`in_place`): a leaf's references are the leaves from its offset on.
@@ -87,16 +82,16 @@ struct EmitArgs {
     bool in_place;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
-    std::int32_t num_final;
-    Pending* queue;               ///< right children of the nodes above small subtrees, in the order pushed
-    std::int32_t queue_capacity;  ///< (num_final - 1) / 2 + 1, more than the nodes that push
-    std::int32_t* claimed;        ///< queue entries claimed by lanes so far, 0 at launch
-    std::int32_t* pushed;         ///< queue entries pushed so far, 0 at launch
-    std::int32_t* emitted;        ///< final nodes emitted so far, 0 at launch
-    std::int32_t* depth;          ///< the tree's depth, 0 at launch
+    std::int32_t* next_index;  ///< the first index no warp has claimed yet, 0 at launch
+    std::int32_t* depth;       ///< the tree's depth, 0 at launch
 };
 
-using QueueFlag = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
+using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
+
+/// What a final node gets from its parent: its intermediate node, reference offset and depth.
+struct Handoff {
+    std::int32_t node, start, depth;
+};
 
 /// Final leaf i of intermediate node v: its references, sorted with repeats merged (large ones are sorted
 /// later by CUB).
@@ -132,151 +127,117 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
     if (a.freed) a.freed[i] = n - unique;
 }
 
+/// Hands final nodes index[0] and index[1] (children of a node of the warp's batch from `base` on) what
+/// they get: a child in the batch through its shared slot, read after the warp's next __syncwarp; any
+/// other through its mailbox, the offset and depth released before it.
+__device__ void hand_over(const EmitArgs& a, Handoff* shared_slot, std::int32_t base, const std::int32_t (&index)[2],
+                          const Handoff (&kid)[2]) {
+    bool to_mailbox = false;
+    for (int s = 0; s < 2; ++s) {
+        const std::int32_t c = index[s];
+        if (c - base < kWarpWidth) {
+            shared_slot[c - base] = kid[s];
+        } else {
+            a.prim_start[c] = kid[s].start;
+            a.right[c] = kid[s].depth;
+            to_mailbox = true;
+        }
+    }
+    if (!to_mailbox) return;
+    ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
+    for (int s = 0; s < 2; ++s)
+        if (index[s] - base >= kWarpWidth) Mailbox(a.left[index[s]]).store(kid[s].node, ::cuda::memory_order_relaxed);
+}
+
 /// Backoff of a warp that found nothing to do, in ns (__nanosleep sleeps up to twice as long).
 constexpr unsigned kFirstSleep = 32, kLongestSleep = 512;
 
-/// The lanes below this one in the warp.
-__device__ __forceinline__ unsigned lanes_below() {
-    unsigned mask;
-    asm("mov.u32 %0, %%lanemask_lt;" : "=r"(mask));
-    return mask;
-}
-
-/// One queue index per lane in `want` (one atomic for the warp), in lane order from `*counter` on.
-__device__ std::int32_t take_indices(std::int32_t* counter, unsigned want) {
-    const int leader = __ffs(want) - 1;
-    std::int32_t base = 0;
-    if (static_cast<int>(threadIdx.x % kWarpWidth) == leader) base = atomicAdd(counter, __popc(want));
-    base = __shfl_sync(kFullMask, base, leader);
-    return base + __popc(want & lanes_below());
-}
-
-/// Final subtrees of up to this many nodes are emitted whole by one lane; a stack of its pending right
-/// children then never holds more than (kLaneSubtree - 1) / 2 of them.
-constexpr std::int32_t kLaneSubtree = 31;
-
-/// Writes final node `p` (of intermediate node p.node) and returns its final size; for an internal node
-/// also its children's entries.
-__device__ std::int32_t emit_node(const EmitArgs& a, const Pending& p, Pending& left, Pending& right) {
-    const std::int32_t i = p.index, v = p.node;
-    a.box[i] = a.t.box[v];
-    a.prim_start[i] = p.start;
-    const std::int32_t size = final_size_of(a.t, a.final_size, v);
-    if (size == 1) {
-        emit_leaf(a, i, v, p.start);
-        return 1;
-    }
-    const std::int32_t l = a.t.left[v];
-    left = {i + 1, l, p.start, p.depth + 1};
-    right = {i + 1 + final_size_of(a.t, a.final_size, l), a.t.right[v], p.start + a.t.count[l], p.depth + 1};
-    a.left[i] = left.index;
-    a.right[i] = right.index;
-    a.prim_count[i] = 0;
-    if (a.freed) a.freed[i] = 0;
-    return size;
-}
-
-/// Emits the final subtree of `root` (at most kLaneSubtree nodes) depth first on this lane; returns the
-/// deepest node's depth.
-__device__ std::int32_t emit_subtree(const EmitArgs& a, Pending node) {
-    Pending stack[(kLaneSubtree - 1) / 2];
-    std::int32_t top = 0, deepest = node.depth;
-    for (;;) {
-        deepest = max(deepest, node.depth);
-        Pending left, right;
-        if (emit_node(a, node, left, right) > 1) {
-            stack[top++] = right;
-            node = left;
-        } else if (top > 0) {
-            node = stack[--top];
-        } else {
-            return deepest;
-        }
-    }
-}
-
-/// Emits the final nodes at their pre-order positions, top-down (each node's index, reference offset and
-/// depth follow from its parent's). A lane holding a node of a final subtree of at most kLaneSubtree nodes
-/// emits that subtree whole; above them it emits the node, goes on to the left child and pushes the right
-/// child onto a queue. A lane with nothing to do takes the next queue entry and waits until it is filled,
-/// or until every node is emitted (a count the warps add to): the entries are filled in the order taken,
-/// and only lanes that hold nodes, which never wait, fill them, so no lane waits on a lane that waits: no
-/// deadlock, however many blocks are resident. Each node's values come from its parent alone, so the
-/// order in which lanes get to nodes changes no output. A warp's lanes go round together, with one atomic
-/// per warp and round for the entries taken, one for those pushed and one for the nodes emitted.
+/// Emits the final nodes in pre-order. Each warp claims the next 32 indices from a counter, so indices are
+/// claimed in increasing order and only by warps already running. Its lanes, one index each, then go
+/// round a loop together until every lane is done: each round, lanes that hold their intermediate node
+/// hand their children theirs (the left child is i + 1, the right one follows the left's subtree), and
+/// lanes still waiting look in their shared slot and poll their mailbox (a relaxed load; the acquire fence
+/// only once the node is there). A parent has a smaller index than its children, so the smallest index
+/// claimed and not yet handed on always gets its node: from an earlier batch, released by a warp that has
+/// run past it, or from a lane of its own batch in an earlier round. This holds however many blocks are
+/// resident. A chain of nodes within one batch, such as a left spine, costs a round per node and no trip
+/// through global memory. The node's arrays, and a leaf's references, are written after the loop, off
+/// the chain that later batches wait on.
 __global__ void emit_tree(EmitArgs a) {
-    const bool first_lane = blockIdx.x == 0 && threadIdx.x == 0;
-    Pending own{0, first_lane ? 0 : -1, 0, 0};  // the root starts on the grid's first lane
-    std::int32_t waiting_on = -1;               // the queue entry this lane waits for
-    bool done = false;
+    __shared__ Handoff block_slots[kBlockSize];
+    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpWidth;
+    Handoff* const shared_slot = block_slots + (static_cast<std::int32_t>(threadIdx.x) - lane);
     std::int32_t deepest = 0;
-    for (unsigned sleep_ns = 0;;) {
-        const bool idle = !done && own.node < 0 && waiting_on < 0;
-        const unsigned want = __ballot_sync(kFullMask, idle);
-        if (want != 0u) {
-            const std::int32_t e = take_indices(a.claimed, want);
-            if (idle) {
-                done = e >= a.queue_capacity;
-                waiting_on = done ? -1 : e;
-            }
-        }
-        bool got = false;
-        if (waiting_on >= 0) {
-            Pending& entry = a.queue[waiting_on];
-            const std::int32_t node = QueueFlag(entry.node).load(::cuda::memory_order_relaxed);
-            if (node >= 0) {
-                ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
-                own = {entry.index, node, entry.start, entry.depth};
-                waiting_on = -1;
-                got = true;
-            } else if (QueueFlag(*a.emitted).load(::cuda::memory_order_relaxed) == a.num_final) {
-                waiting_on = -1;
+    for (;;) {
+        std::int32_t base = 0;
+        if (lane == 0) base = atomicAdd(a.next_index, kWarpWidth);
+        base = __shfl_sync(kFullMask, base, 0);
+        if (base >= a.num_final) break;
+        const std::int32_t i = base + lane;
+        shared_slot[lane].node = -1;
+        __syncwarp();
+
+        Handoff own{i == 0 ? 0 : -1, 0, 0};
+        bool done = i >= a.num_final;
+        std::int32_t right_child = -1;  // stays -1 for a final leaf
+        for (unsigned sleep_ns = 0;;) {
+            std::int32_t polled = -1;
+            if (!done && own.node < 0) polled = Mailbox(a.left[i]).load(::cuda::memory_order_relaxed);
+            const bool emits = !done && own.node >= 0;
+            if (emits) {
+                const std::int32_t v = own.node;
+                std::int32_t size = 1, l = 0, r = 0;
+                if (!a.t.is_leaf(v)) {
+                    size = a.final_size[v];
+                    l = a.t.left[v];
+                    r = a.t.right[v];
+                }
+                if (size > 1) {
+                    right_child = i + 1 + final_size_of(a.t, a.final_size, l);
+                    hand_over(a, shared_slot, base, {i + 1, right_child},
+                              {{l, own.start, own.depth + 1}, {r, own.start + a.t.count[l], own.depth + 1}});
+                }
                 done = true;
             }
-        }
-        const bool emits = own.node >= 0;
-        std::int32_t emitted = 0;
-        Pending right{};
-        bool push = false;
-        if (emits) {
-            deepest = max(deepest, own.depth);
-            if (final_size_of(a.t, a.final_size, own.node) <= kLaneSubtree) {
-                emitted = final_size_of(a.t, a.final_size, own.node);
-                deepest = max(deepest, emit_subtree(a, own));
-                own.node = -1;
+            __syncwarp();
+            bool took = false;
+            if (!done) {
+                if (polled >= 0) {
+                    ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
+                    own = {polled, a.prim_start[i], a.right[i]};
+                    took = true;
+                } else if (shared_slot[lane].node >= 0) {
+                    own = shared_slot[lane];
+                    took = true;
+                }
+            }
+            if (__ballot_sync(kFullMask, !done) == 0u) break;
+            __syncwarp();  // this round's reads of the slots come before the next round's writes
+            if (__any_sync(kFullMask, emits || took)) {
+                sleep_ns = 0;
             } else {
-                Pending left;
-                emit_node(a, own, left, right);
-                emitted = 1;
-                own = left;
-                push = true;
+                sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
+                __nanosleep(sleep_ns);
             }
         }
-        const unsigned pushes = __ballot_sync(kFullMask, push);
-        if (pushes != 0u) {
-            const std::int32_t e = take_indices(a.pushed, pushes);
-            if (push) {
-                Pending& entry = a.queue[e];
-                entry.index = right.index;
-                entry.start = right.start;
-                entry.depth = right.depth;
-                ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
-                QueueFlag(entry.node).store(right.node, ::cuda::memory_order_relaxed);
+
+        if (i < a.num_final) {
+            a.box[i] = a.t.box[own.node];
+            a.prim_start[i] = own.start;
+            deepest = max(deepest, own.depth);
+            if (right_child < 0) {
+                emit_leaf(a, i, own.node, own.start);
+            } else {
+                a.left[i] = i + 1;
+                a.right[i] = right_child;
+                a.prim_count[i] = 0;
+                if (a.freed) a.freed[i] = 0;
             }
-        }
-        const std::int32_t warp_emitted = __reduce_add_sync(kFullMask, emitted);
-        if (warp_emitted > 0 && threadIdx.x % kWarpWidth == 0) atomicAdd(a.emitted, warp_emitted);
-        if (__all_sync(kFullMask, done)) break;
-        if (__any_sync(kFullMask, emits || got)) {
-            sleep_ns = 0;
-        } else {
-            sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
-            __nanosleep(sleep_ns);
         }
     }
     // Every internal node has a deeper leaf, so the deepest node is the depth (0 for a single leaf).
     deepest = __reduce_max_sync(kFullMask, deepest);
-    if (threadIdx.x % kWarpWidth == 0) atomicMax(a.depth, deepest);
+    if (lane == 0) atomicMax(a.depth, deepest);
 }
 
 /// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `slots`.
@@ -391,18 +352,14 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
                             large_buf.data() + 1 + 2 * large_bound};
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
-    // A binary tree of num_final nodes has (num_final - 1) / 2 internal ones; only some of them push.
-    const std::int32_t queue_capacity = (num_final - 1) / 2 + 1;
-    DeviceBuffer<Pending> queue(queue_capacity, "collapse queue");
-    check(cudaMemsetAsync(queue.data(), 0xff, queue.bytes(), s), "collapse queue");
-    DeviceBuffer<std::int32_t> queue_counts(3, "collapse queue counts");  // claimed, pushed, emitted
-    check(cudaMemsetAsync(queue_counts.data(), 0, queue_counts.bytes(), s), "collapse queue counts");
+    DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
+    check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
     check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
+    check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
     const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
-    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, out.box.data(), out.left.data(), out.right.data(),
-                                             out.prim_start.data(), out.prim_count.data(), slots.data(), in_place,
-                                             freed.data(), large, num_final, queue.data(), queue_capacity,
-                                             queue_counts.data(), queue_counts.data() + 1, queue_counts.data() + 2,
+    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
+                                             out.right.data(), out.prim_start.data(), out.prim_count.data(),
+                                             slots.data(), in_place, freed.data(), large, next_index.data(),
                                              out.trace.depth.data()});
     check_launch("emit_tree");
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());

@@ -3,11 +3,12 @@
 // final BVH in depth-first pre-order: exactly the arrays of the CPU's cpu::leaf_collapse.
 //
 // No atomic counter decides a position. A bottom-up pass finds each node's final subtree size; then the
-// final nodes are emitted top-down by a persistent kernel: each node's index, reference offset and depth
-// follow from its parent's (the left child is i + 1, the right one follows the left's subtree). A lane
-// walks down left children and pushes the right ones onto a queue that lanes with nothing to do take
-// entries from, so a node is emitted as soon as its parent is. The deepest node gives the tree's depth,
-// which the trace copy's stack needs.
+// final nodes are emitted in pre-order by a persistent kernel whose warps claim node indices in
+// increasing order from a counter (it decides which thread writes a node, never where the node lands):
+// the thread of final node i, once its parent has handed it its intermediate node, reference offset and
+// depth (through shared memory within a warp, else through a mailbox), hands its children theirs (the
+// left child is i + 1, the right one follows the left's subtree), then writes the node. The deepest node
+// gives the tree's depth, which the trace copy's stack needs.
 // A leaf's triangle ids are sorted and repeats of one triangle merged (§3.1; only pre-splitting makes
 // them), and with repeats the ranges are compacted by a scan of the freed slots.
 #pragma once
