@@ -1,7 +1,6 @@
 #include "bottom_up_fit.cuh"
 #include "bottom_up_walk.cuh"
 #include "cuda_check.hpp"
-#include "cuda_warp.cuh"
 #include "launch.cuh"
 #include "stream.hpp"
 
@@ -11,68 +10,57 @@ namespace {
 
 /// Thread k walks up from leaf k carrying the box, N, C (and with `kPlan` the final size) of the node it
 /// comes from, so that at a parent it reads only the sibling's, once the counter lets it in; the
-/// parent's children and parent, which the fit never changes, are read before the counter. A warp's
-/// walks take their steps together, a warp sync after each, so that a node whose two walks are both in
-/// the warp (most of the tree's lower levels) costs no fence (second_fit_arrival).
+/// parent's children and parent, which the fit never changes, are read before the counter.
 template <bool kPlan>
-__global__ void fit_kernel(TreeView t, SahParams sah, CollapsePlan plan) {
+__global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    std::int32_t node = -1, p = -1, count = 1, final_size = 1;
-    Aabb box = Aabb::empty();
-    float cost = 0.0f;
-    if (k < t.m) {
-        node = t.m - 1 + k;
-        box = t.box[node];
-        cost = collapsed_cost(sah, box.half_area(), 1);
-        t.count[node] = count;
-        t.cost[node] = cost;
-        p = t.parent[node];
-    }
-    __syncwarp();
-    while (__any_sync(kFullMask, p >= 0)) {
-        if (p >= 0) {
-            const std::int32_t l = t.left[p], r = t.right[p], up = t.parent[p];
-            if (second_fit_arrival(t.count + p)) {
-                const bool from_left = l == node;
-                const std::int32_t sibling = from_left ? r : l;
-                const Aabb sibling_box = t.box[sibling];
-                const std::int32_t sibling_count = t.count[sibling];
-                const float sibling_cost = t.cost[sibling];
-                // Children in their own order (l, r), as the CPU's refit takes them.
-                box = from_left ? merge(box, sibling_box) : merge(sibling_box, box);
-                const float area = box.half_area();
-                count += sibling_count;
-                const SubtreeCost choice = from_left ? subtree_choice(sah, area, count, cost, sibling_cost)
-                                                     : subtree_choice(sah, area, count, sibling_cost, cost);
-                cost = choice.cost;
-                t.box[p] = box;
-                t.count[p] = count;
-                t.cost[p] = cost;
-                if (kPlan) {  // the collapse decision (collapse_plan.cuh), in the area's place
-                    final_size = choice.as_leaf ? 1 : 1 + final_size + final_size_of(t, plan.final_size, sibling);
-                    plan.final_size[p] = final_size;
-                    if (choice.as_leaf && count > kThreadSortMax) atomicAdd(plan.large_bound, 1);
-                } else {
-                    t.area[p] = area;
-                }
-                node = p;
-                p = up;
-            } else {
-                p = -1;
-            }
+    if (k >= t.m) return;
+    std::int32_t node = t.m - 1 + k;
+    Aabb box = t.box[node];
+    std::int32_t count = 1, final_size = 1;
+    float cost = collapsed_cost(sah, box.half_area(), 1);
+    t.count[node] = count;
+    t.cost[node] = cost;
+    for (std::int32_t p = t.parent[node]; p >= 0;) {
+        const std::int32_t l = t.left[p], r = t.right[p], up = t.parent[p];
+        if (!second_arrival(arrivals, p)) return;
+        const bool from_left = l == node;
+        const std::int32_t sibling = from_left ? r : l;
+        const Aabb sibling_box = t.box[sibling];
+        const std::int32_t sibling_count = t.count[sibling];
+        const float sibling_cost = t.cost[sibling];
+        // Children in their own order (l, r), as the CPU's refit takes them.
+        box = from_left ? merge(box, sibling_box) : merge(sibling_box, box);
+        const float area = box.half_area();
+        count += sibling_count;
+        const SubtreeCost choice = from_left ? subtree_choice(sah, area, count, cost, sibling_cost)
+                                             : subtree_choice(sah, area, count, sibling_cost, cost);
+        cost = choice.cost;
+        t.box[p] = box;
+        t.count[p] = count;
+        t.cost[p] = cost;
+        if (kPlan) {  // the collapse decision (collapse_plan.cuh), in the area's place
+            final_size = choice.as_leaf ? 1 : 1 + final_size + final_size_of(t, plan.final_size, sibling);
+            plan.final_size[p] = final_size;
+            if (choice.as_leaf && count > kThreadSortMax) atomicAdd(plan.large_bound, 1);
+        } else {
+            t.area[p] = area;
         }
-        __syncwarp();
+        node = p;
+        p = up;
     }
 }
 
 }  // namespace
 
 void bottom_up_fit(const TreeView& tree, const SahParams& sah, const CollapsePlan* plan) {
+    DeviceBuffer<std::uint32_t> arrivals(tree.m > 1 ? tree.m - 1 : 1, "fit counters");
+    check(cudaMemsetAsync(arrivals.data(), 0, arrivals.bytes(), backend_stream()), "fit counters");
     const unsigned blocks = blocks_for(static_cast<std::size_t>(tree.m));
     if (plan)
-        fit_kernel<true><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, *plan);
+        fit_kernel<true><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, arrivals.data(), *plan);
     else
-        fit_kernel<false><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, {});
+        fit_kernel<false><<<blocks, kBlockSize, 0, backend_stream()>>>(tree, sah, arrivals.data(), {});
     check_launch("bottom_up_fit");
 }
 

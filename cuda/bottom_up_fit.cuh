@@ -12,8 +12,7 @@ namespace trbvh::cuda {
 /// Leaves (whose boxes are set) get N = 1 and C = Ct·A; internal nodes the union of their children, its
 /// area, N = N(l) + N(r) and C = min(Ci·A + C(l) + C(r), Ct·A·N).
 /// With `plan` (the LBVH, whose tree the fit leaves final) each node's collapse is decided on the way too,
-/// in place of its area. The tree must come straight from lbvh_hierarchy, which leaves the fit's arrival
-/// counters in the internal nodes' N(n) entries (bottom_up_walk.cuh).
+/// in place of its area.
 void bottom_up_fit(const TreeView& tree, const SahParams& sah, const CollapsePlan* plan);
 
 }  // namespace trbvh::cuda

@@ -1,10 +1,8 @@
-#include "bottom_up_walk.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "lbvh_hierarchy.cuh"
 #include "stream.hpp"
 #include "trbvh/core/karras_hierarchy.hpp"
-#include "trbvh/core/warp.hpp"
 
 namespace trbvh::cuda {
 
@@ -22,7 +20,6 @@ __global__ void hierarchy_kernel(const std::uint64_t* codes, const std::int32_t*
     const KarrasNode node = karras_internal_node(codes, t.m, i);
     t.left[i] = node.left;
     t.right[i] = node.right;
-    t.count[i] = node.first / kWarpWidth == node.last / kWarpWidth ? kSameWarp : 0;  // the fit's counter
     t.parent[node.left] = i;
     t.parent[node.right] = i;
 }

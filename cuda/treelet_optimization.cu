@@ -62,9 +62,10 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
         // Switch from per-thread traversal to per-warp optimization (§4.6).
         std::uint32_t roots = __ballot_sync(kFullMask, root);
         // Every lane reads and rewrites the treelets, but only the lane that arrived second at a root acquired
-        // its subtree, and only the lane walking on from it releases the rewrite, at its next arrival. The
-        // warp's syncs (barriers with memory ordering) put the other lanes' reads after that acquire and their
-        // writes before that release, so no fence of their own is needed.
+        // its subtree, and only the lane walking on releases the rewrite at the next parent: device-scope
+        // fences in all lanes make both orderings hold for the whole warp.
+        const bool restructures = roots != 0;
+        if (restructures) __threadfence();
         warp.sync();
         while (roots != 0) {
             const int src = lowest_lane(roots);
@@ -73,6 +74,7 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
             restructure_treelet(warp, t, treelet_root, N, schedule, sah, sc);
             warp.sync();
         }
+        if (restructures) __threadfence();
         if (p >= 0) p = up;  // a treelet keeps its root's parent link
     }
 }

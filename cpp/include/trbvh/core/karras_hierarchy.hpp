@@ -12,8 +12,6 @@ namespace trbvh {
 struct KarrasNode {
     int left;   ///< node id of the left child
     int right;  ///< node id of the right child
-    int first;  ///< the node's range of sorted keys (its leaves), first to last
-    int last;
 };
 
 /// δ(i, j): the length of the longest common prefix of keys i and j, with the index appended to break
@@ -54,8 +52,6 @@ TRBVH_HD KarrasNode karras_internal_node(const std::uint64_t* keys, std::int64_t
     KarrasNode node;
     node.left = static_cast<int>(first == split ? leaf_base + split : split);
     node.right = static_cast<int>(last == split + 1 ? leaf_base + split + 1 : split + 1);
-    node.first = static_cast<int>(first);
-    node.last = static_cast<int>(last);
     return node;
 }
 

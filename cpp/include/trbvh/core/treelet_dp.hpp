@@ -63,20 +63,13 @@ TRBVH_HD std::uint32_t best_partition(const SahParams& sah, std::uint32_t s, flo
     std::uint32_t p = (0u - delta) & s;
     std::uint32_t best_p = p;
     best = kTreeletInfinity;
-    // Two partitions a step, taken in order, so that the second's reads overlap the first's arithmetic.
     do {
-        const std::uint32_t q = (p - delta) & s;  // 0 after the last partition
         const float c = internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
-        const float d = q != 0 ? internal_cost(sah, area, c_opt(q), c_opt(s ^ q)) : kTreeletInfinity;
         if (c < best) {
             best = c;
             best_p = p;
         }
-        if (d < best) {
-            best = d;
-            best_p = q;
-        }
-        p = q != 0 ? (q - delta) & s : 0u;
+        p = (p - delta) & s;
     } while (p != 0);
     return best_p;
 }

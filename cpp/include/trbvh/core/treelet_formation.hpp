@@ -116,8 +116,7 @@ TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, i
     });
     typename Warp::template Lanes<bool> is_best;
     for (int leaves = 2; leaves < n; ++leaves) {
-        // The leaves are in lanes below n ≤ 8: a reduction over the first 8 lanes finds their maximum.
-        const typename Warp::template Lanes<float> best_key = w.reduce_max(key, kMaxTreeletLeaves);
+        const typename Warp::template Lanes<float> best_key = w.reduce_max(key, Warp::kWidth);
         w.for_each_lane([&](int lane) { is_best[lane] = lane < leaves && key[lane] == best_key[lane]; });
         // No lane holds the maximum only when a key is NaN: lane 0 is then expanded.
         const std::uint32_t votes = w.ballot(is_best);
