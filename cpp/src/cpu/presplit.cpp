@@ -8,6 +8,7 @@
 #include "cpu/morton_codes.hpp"
 #include "cpu/parallel.hpp"
 #include "trbvh/core/split.hpp"
+#include "trbvh/core/split_scale.hpp"
 
 namespace trbvh::cpu {
 
@@ -24,76 +25,48 @@ Triangle triangle_of(const MeshView& mesh, std::int32_t f) {
     return {mesh.vertex(mesh.index(f, 0)), mesh.vertex(mesh.index(f, 1)), mesh.vertex(mesh.index(f, 2))};
 }
 
-/// Σ min(⌊D·p_t⌋, s_max + 1), one of §5.1's parallel reductions; an integer sum, the same in any order.
-std::int64_t total_splits(const NoInitVector<float>& priority, double d, std::int64_t s_max, int threads) {
-    const std::int64_t m = static_cast<std::int64_t>(priority.size());
-    std::int64_t sum = 0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
-    for (std::int64_t t = 0; t < m; ++t) sum += split_count(d, priority[t], s_max + 1);
-    return sum;
-}
+/// §5.1's parallel reductions over the priorities for split_scale (core/split_scale.hpp): integer sums and a
+/// maximum, the same at any thread count.
+class PrioritySums {
+public:
+    PrioritySums(const NoInitVector<float>& priority, std::int64_t s_max, int threads)
+        : p_(priority), m_(static_cast<std::int64_t>(priority.size())), s_max_(s_max), threads_(threads) {}
 
-/// Σp_t from the fixed-point terms of split.hpp: an upper bound, the same at any thread count.
-double priority_sum(const NoInitVector<float>& priority, int e_max, int threads) {
-    const std::int64_t m = static_cast<std::int64_t>(priority.size());
-    std::uint64_t sum = 0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : sum)
-    for (std::int64_t t = 0; t < m; ++t) sum += priority_fixed_point(priority[t], e_max);
-    return std::ldexp(static_cast<double>(sum), e_max - 32);
-}
+    float max_priority() const {
+        float p_max = 0.0f;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : p_max)
+        for (std::int64_t t = 0; t < m_; ++t) p_max = fmax_hd(p_max, p_[t]);
+        return p_max;
+    }
+
+    double priority_sum(int e_max) const {
+        std::uint64_t sum = 0;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(+ : sum)
+        for (std::int64_t t = 0; t < m_; ++t) sum += priority_fixed_point(p_[t], e_max);
+        return std::ldexp(static_cast<double>(sum), e_max - 32);
+    }
+
+    std::int64_t total_splits(double d) const {
+        std::int64_t sum = 0;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(+ : sum)
+        for (std::int64_t t = 0; t < m_; ++t) sum += split_count(d, p_[t], s_max_ + 1);
+        return sum;
+    }
+
+    /// One pass per sum asked for is cheaper here than many sums in one pass.
+    void prefetch(const std::vector<double>&) const {}
+
+private:
+    const NoInitVector<float>& p_;
+    std::int64_t m_, s_max_;
+    int threads_;
+};
 
 }  // namespace
 
 double split_scale(const NoInitVector<float>& priority, std::int64_t s_max, int threads) {
-    const std::int64_t m = static_cast<std::int64_t>(priority.size());
-    float p_max = 0.0f;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : p_max)
-    for (std::int64_t t = 0; t < m; ++t) p_max = fmax_hd(p_max, priority[t]);
-    if (s_max <= 0 || !(p_max > 0.0f)) return 0.0;
-    int e_max;
-    std::frexp(p_max, &e_max);
-
-    // Eq. 3. Σp_t is bounded from above, so Σ⌊D_min·p_t⌋ <= s_max; halving guards the last ulp.
-    double lo = static_cast<double>(s_max) / priority_sum(priority, e_max, threads);
-    std::int64_t count_lo = total_splits(priority, lo, s_max, threads);
-    while (count_lo > s_max) {
-        lo *= 0.5;
-        count_lo = total_splits(priority, lo, s_max, threads);
-    }
-    // Eq. 4; when D_min gives no split at all, the D at which the top priority alone exceeds s_max.
-    double hi = count_lo > 0 ? lo * static_cast<double>(s_max) / static_cast<double>(count_lo)
-                             : static_cast<double>(s_max + 1) / static_cast<double>(p_max);
-
-    constexpr int kPaperRounds = 6;
-    constexpr int kMaxRounds = 64;
-    const std::int64_t target = s_max - s_max / 100;
-    bool hi_exceeds = false;  // whether Σ⌊hi·p_t⌋ > s_max is known
-    for (int round = 0; round < kMaxRounds && count_lo < s_max; ++round) {
-        if (round >= kPaperRounds) {
-            if (count_lo >= target) break;
-            if (!hi_exceeds) {
-                const std::int64_t count_hi = total_splits(priority, hi, s_max, threads);
-                if (count_hi <= s_max) {  // Eq. 4 fell short: the bound itself is feasible
-                    lo = hi;
-                    count_lo = count_hi;
-                    hi *= 2.0;
-                    continue;
-                }
-                hi_exceeds = true;
-            }
-        }
-        const double mid = 0.5 * (lo + hi);
-        if (!(lo < mid && mid < hi)) break;
-        const std::int64_t count = total_splits(priority, mid, s_max, threads);
-        if (count > s_max) {
-            hi = mid;
-            hi_exceeds = true;
-        } else {
-            lo = mid;
-            count_lo = count;
-        }
-    }
-    return lo;
+    PrioritySums sums(priority, s_max, threads);
+    return trbvh::split_scale(sums, s_max).d;
 }
 
 References presplit(const MeshView& mesh, const References& triangles, float beta, int threads) {
