@@ -8,23 +8,18 @@
 
 #include "cpu/binary_tree.hpp"
 #include "trbvh/bvh.hpp"
+#include "trbvh/core/leaf_ids.hpp"
 
 namespace trbvh::cpu {
 
 /// Sorts the n triangle ids of one final leaf and merges repeats of one triangle; returns how many remain.
-/// Leaves hold a few references, so up to 8 are sorted by insertion.
+/// Up to 8 are sorted by insertion, as the GPU's collapse sorts its leaves.
 inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
-    if (n <= 8) {
-        for (std::int32_t i = 1; i < n; ++i) {
-            const std::int32_t v = ids[i];
-            std::int32_t j = i;
-            for (; j > 0 && ids[j - 1] > v; --j) ids[j] = ids[j - 1];
-            ids[j] = v;
-        }
-    } else {
+    if (n <= 8)
+        insertion_sort(ids, n);
+    else
         std::sort(ids, ids + n);
-    }
-    return static_cast<std::int32_t>(std::unique(ids, ids + n) - ids);
+    return copy_unique(ids, n, ids);
 }
 
 void leaf_collapse(const BinaryTree& tree, const References& refs, Bvh& out, int threads);
