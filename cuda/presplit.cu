@@ -10,6 +10,7 @@
 #include "presplit.cuh"
 #include "stream.hpp"
 #include "trbvh/core/split.hpp"
+#include "trbvh/core/split_scale.hpp"
 #include "trbvh/core/warp.hpp"
 
 namespace trbvh::cuda {
@@ -45,7 +46,7 @@ __global__ void priorities(MeshPointers mesh, const std::int32_t* prim, std::int
 }
 
 // §5.1's parallel reductions over the priorities. Each is an integer sum or a maximum, exact in any order.
-__global__ void max_priority(const float* priority, std::int64_t m, int* out) {
+__global__ void max_priority_kernel(const float* priority, std::int64_t m, int* out) {
     int best = 0;  // priorities are >= +0, whose bit patterns order as ints
     for (std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; t < m;
          t += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
@@ -84,14 +85,16 @@ unsigned reduction_blocks(std::int64_t m) {
     return b == 0 ? 1u : (b < 1024u ? b : 1024u);
 }
 
+/// The sums split_scale (core/split_scale.hpp) asks for, each a reduction on the GPU read back at once.
 class Reducer {
 public:
-    Reducer(const float* priority, std::int64_t m) : priority_(priority), m_(m), result_(1, "split reductions") {}
+    Reducer(const float* priority, std::int64_t m, std::int64_t s_max)
+        : priority_(priority), m_(m), s_max_(s_max), result_(1, "split reductions") {}
 
-    float max() {
+    float max_priority() {
         check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), backend_stream()), "split reductions");
-        max_priority<<<reduction_blocks(m_), kBlockSize, 0, backend_stream()>>>(priority_, m_,
-                                                                                reinterpret_cast<int*>(result_.data()));
+        max_priority_kernel<<<reduction_blocks(m_), kBlockSize, 0, backend_stream()>>>(
+            priority_, m_, reinterpret_cast<int*>(result_.data()));
         check_launch("max_priority");
         const unsigned long long bits = read();
         float p;
@@ -100,6 +103,16 @@ public:
         return p;
     }
 
+    double priority_sum(int e_max) {
+        return std::ldexp(static_cast<double>(sum(FixedPointTerm{priority_, e_max})), e_max - 32);
+    }
+
+    /// Σ min(⌊D·p_t⌋, s_max + 1).
+    std::int64_t total_splits(double d) {
+        return static_cast<std::int64_t>(sum(SplitCountTerm{priority_, d, s_max_ + 1}));
+    }
+
+private:
     template <class Term>
     unsigned long long sum(Term term) {
         check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), backend_stream()), "split reductions");
@@ -108,12 +121,6 @@ public:
         return read();
     }
 
-    /// Σ min(⌊D·p_t⌋, s_max + 1).
-    std::int64_t total_splits(double d, std::int64_t s_max) {
-        return static_cast<std::int64_t>(sum(SplitCountTerm{priority_, d, s_max + 1}));
-    }
-
-private:
     unsigned long long read() {
         unsigned long long v = 0;
         check(cudaMemcpyAsync(&v, result_.data(), sizeof(v), cudaMemcpyDeviceToHost, backend_stream()),
@@ -123,61 +130,9 @@ private:
     }
 
     const float* priority_;
-    std::int64_t m_;
+    std::int64_t m_, s_max_;
     DeviceBuffer<unsigned long long> result_;
 };
-
-/// The scale factor D of §5.1, step for step the search of cpu::split_scale (Eq. 3, Eq. 4, 6 rounds of
-/// bisection, then further rounds while more than 1% below s_max), its sums taken on the GPU. All the
-/// sums are integers, so every step takes the CPU's branch and D comes out the same, bit for bit.
-double split_scale(Reducer& reduce, const float* priority, std::int64_t s_max) {
-    const float p_max = reduce.max();
-    if (s_max <= 0 || !(p_max > 0.0f)) return 0.0;
-    int e_max;
-    std::frexp(p_max, &e_max);
-
-    const double priority_sum =
-        std::ldexp(static_cast<double>(reduce.sum(FixedPointTerm{priority, e_max})), e_max - 32);
-    double lo = static_cast<double>(s_max) / priority_sum;  // Eq. 3
-    std::int64_t count_lo = reduce.total_splits(lo, s_max);
-    while (count_lo > s_max) {
-        lo *= 0.5;
-        count_lo = reduce.total_splits(lo, s_max);
-    }
-    double hi = count_lo > 0 ? lo * static_cast<double>(s_max) / static_cast<double>(count_lo)  // Eq. 4
-                             : static_cast<double>(s_max + 1) / static_cast<double>(p_max);
-
-    constexpr int kPaperRounds = 6;
-    constexpr int kMaxRounds = 64;
-    const std::int64_t target = s_max - s_max / 100;
-    bool hi_exceeds = false;
-    for (int round = 0; round < kMaxRounds && count_lo < s_max; ++round) {
-        if (round >= kPaperRounds) {
-            if (count_lo >= target) break;
-            if (!hi_exceeds) {
-                const std::int64_t count_hi = reduce.total_splits(hi, s_max);
-                if (count_hi <= s_max) {
-                    lo = hi;
-                    count_lo = count_hi;
-                    hi *= 2.0;
-                    continue;
-                }
-                hi_exceeds = true;
-            }
-        }
-        const double mid = 0.5 * (lo + hi);
-        if (!(lo < mid && mid < hi)) break;
-        const std::int64_t count = reduce.total_splits(mid, s_max);
-        if (count > s_max) {
-            hi = mid;
-            hi_exceeds = true;
-        } else {
-            lo = mid;
-            count_lo = count;
-        }
-    }
-    return lo;
-}
 
 /// s_t + 1, the slots of triangle t; slot_count[m] = 0 so that an exclusive scan also gives the total.
 __global__ void slot_counts(const float* priority, std::int64_t m, double d, std::int64_t cap, std::int64_t* slots) {
@@ -353,8 +308,8 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     priorities<<<blocks_for(m), kBlockSize, 0, s>>>(mesh_ptrs, triangles.prim.data(), m, grid_bounds.data(),
                                                     priority.data());
     check_launch("split priorities");
-    Reducer reduce(priority.data(), m);
-    const double d = split_scale(reduce, priority.data(), s_max);
+    Reducer reduce(priority.data(), m, s_max);
+    const double d = split_scale(reduce, s_max).d;
     if (!(d > 0.0)) return triangles;
 
     // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone.
