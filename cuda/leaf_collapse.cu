@@ -10,6 +10,7 @@
 #include "launch.cuh"
 #include "leaf_collapse.cuh"
 #include "stream.hpp"
+#include "trbvh/core/leaf_ids.hpp"
 
 namespace trbvh::cuda {
 
@@ -114,15 +115,8 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
         for (std::int32_t k = 0; k < n; ++k) buf[k] = out[k];
     else
         gather(a.t, v, n, buf);
-    for (std::int32_t b = 1; b < n; ++b) {
-        const std::int32_t prim = buf[b];
-        std::int32_t j = b;
-        for (; j > 0 && buf[j - 1] > prim; --j) buf[j] = buf[j - 1];
-        buf[j] = prim;
-    }
-    std::int32_t unique = 0;
-    for (std::int32_t j = 0; j < n; ++j)
-        if (j == 0 || buf[j] != buf[j - 1]) out[unique++] = buf[j];
+    insertion_sort(buf, n);
+    const std::int32_t unique = copy_unique(buf, n, out);
     a.prim_count[i] = unique;
     if (a.freed) a.freed[i] = n - unique;
 }
