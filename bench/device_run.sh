@@ -5,6 +5,10 @@
 # if time is left, `trbvh bench --device cuda` on two scenes. Expects the scenes in .scenes and, for test packages
 # the machine lacks, wheels in .whl/test (installed into /tmp/site, which PYTHONPATH must name). Logs and reports
 # go to $OUT (default bench/out/device).
+# With TRBVH_PREBUILT naming a folder that holds trbvh already installed for this machine's Python and card (built
+# on any machine with nvcc, e.g. `python3.12 -m pip install --no-build-isolation --no-deps --target DIR
+# -C cmake.define.TRBVH_CUDA=ON -C cmake.define.CMAKE_CUDA_ARCHITECTURES=90 .`), the run uses it instead of
+# building here, which saves the few minutes the CUDA build takes on the GPU machine.
 #   bash bench/device_run.sh [seconds]   (the budget, default 560; under 450 a shorter run: the GPU tests first,
 #                                          bench_cuda without experiments, fewer rays, no CLI run)
 set -u
@@ -47,7 +51,12 @@ if ((${#extra[@]})); then
         "${extra[@]}" 2>&1 | tee -a "$LOG"
 fi
 
-step 150 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
+if [[ -n "${TRBVH_PREBUILT:-}" ]]; then
+    export PYTHONPATH="$(cd "$TRBVH_PREBUILT" && pwd)${PYTHONPATH:+:$PYTHONPATH}"
+    echo "using the trbvh installed in $TRBVH_PREBUILT" | tee -a "$LOG"
+else
+    step 150 build python3 -m pip install --no-build-isolation --no-deps -q -C cmake.define.TRBVH_CUDA=ON . || exit 1
+fi
 python3 -c "import trbvh; print(trbvh.build_info())" 2>&1 | tee -a "$LOG"
 # The CPU tests in the background (6 threads) while the GPU benchmarks and tests run.
 OMP_NUM_THREADS=6 timeout -k 5 $((BUDGET - SECONDS - 5)) python3 -m pytest -q -p no:cacheprovider -rfE tests \
