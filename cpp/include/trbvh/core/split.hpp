@@ -251,7 +251,12 @@ TRBVH_HD float cube_root(float x) {
     const int q = (e - r) / 3 + bias;
     const float f = bits_float((float_bits(x) & 0x007fffffu) | 0x3f800000u);
     const float g = f * static_cast<float>(1 << r);
+#if defined(__CUDA_ARCH__)
     const float root_of_two_r = r == 0 ? 1.0f : (r == 1 ? 1.25992105f : 1.58740105f);
+#else  // the same floats from a table: on a CPU a branch on r mispredicts for about every other triangle
+    constexpr float kRootsOfTwo[3] = {1.0f, 1.25992105f, 1.58740105f};
+    const float root_of_two_r = kRootsOfTwo[r];
+#endif
     constexpr float kOneThird = 0.333333343f;  // the float nearest 1/3: a product, cheaper than a quotient
     float y = ((-0.05864003f * f + 0.43357731f) * f + 0.62634222f) * root_of_two_r;
     for (int k = 0; k < 2; ++k) y = ((y + y) + g / (y * y)) * kOneThird;
