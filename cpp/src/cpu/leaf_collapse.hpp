@@ -13,7 +13,8 @@
 namespace trbvh::cpu {
 
 /// Sorts the n triangle ids of one final leaf and merges repeats of one triangle; returns how many remain.
-/// Up to 8 are sorted by insertion, as the GPU's collapse sorts its leaves.
+/// Up to 8 are sorted by insertion (core/leaf_ids.hpp, which the GPU's collapse uses for leaves of up to 32),
+/// more by std::sort; either way the ids come out sorted with repeats merged, as on the GPU.
 inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
     if (n <= 8)
         insertion_sort(ids, n);
