@@ -121,11 +121,12 @@ TopPart split_top(const std::uint64_t* keys, std::int32_t m) {
 }
 
 /// The final nodes before they move to their place: a subtree over [first, last] emits its nodes from
-/// 2·first on (it has at most 2·(last-first)+1) with child ids relative to its root, and its references
-/// from `first` on in the slot array.
+/// 2·first on (it has at most 2·(last-first)+1) with right child ids relative to its root, and its references
+/// from `first` on in the slot array. A leaf has a count of at least 1 and an internal node 0; an internal node's
+/// left child follows it in pre-order, so no left child id is staged.
 struct Staged {
     NoInitVector<Aabb> box;
-    NoInitVector<std::int32_t> left, right, prim_start, prim_count;
+    NoInitVector<std::int32_t> right, prim_start, prim_count;
     NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
 };
 
@@ -220,15 +221,12 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
             std::int32_t* ids = staged.slots.data() + first + f.first;
             const std::int32_t kept = sort_and_merge(ids, f.last - f.first + 1);
             if (q < first + f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
-            staged.left[at] = -1;
-            staged.right[at] = -1;
             staged.prim_count[at] = kept;
             q += kept;
             continue;
         }
         const std::int32_t s = f.node - kInner, l = ws.left[s], r = ws.right[s];
         const std::int32_t right_index = f.index + 1 + fit[l].final_size;
-        staged.left[at] = f.index + 1;
         staged.right[at] = right_index;
         staged.prim_count[at] = 0;
         stack[top++] = {r, s + 1, f.last, right_index};
@@ -313,7 +311,6 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     Staged staged;
     const std::size_t max_nodes = static_cast<std::size_t>(2 * m - 1);
     staged.box.resize(max_nodes);
-    staged.left.resize(max_nodes);
     staged.right.resize(max_nodes);
     staged.prim_start.resize(max_nodes);
     staged.prim_count.resize(max_nodes);
@@ -386,11 +383,11 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
         for (std::int32_t j = 0; j < t.fit.final_size; ++j) {
             const std::int32_t src = from + j, dst = t.node_offset + j;
             out.box[dst] = staged.box[src];
-            const std::int32_t l = staged.left[src];
-            out.left[dst] = l < 0 ? -1 : l + t.node_offset;
-            out.right[dst] = l < 0 ? -1 : staged.right[src] + t.node_offset;
+            const std::int32_t count = staged.prim_count[src];
+            out.left[dst] = count > 0 ? -1 : dst + 1;
+            out.right[dst] = count > 0 ? -1 : staged.right[src] + t.node_offset;
             out.prim_start[dst] = staged.prim_start[src] + shift;
-            out.prim_count[dst] = staged.prim_count[src];
+            out.prim_count[dst] = count;
         }
         if (moved)
             std::copy(staged.slots.begin() + t.first, staged.slots.begin() + t.first + t.kept,
