@@ -120,13 +120,19 @@ TopPart split_top(const std::uint64_t* keys, std::int32_t m) {
     return part;
 }
 
+/// A staged node's links within its subtree, each below 2·kSubtreeLeaves: its right child's index and its first
+/// reference, both relative to the subtree's, and its references' count (at least 1 for a leaf, 0 for an internal
+/// node, whose left child follows it in pre-order and needs no index).
+struct StagedLinks {
+    std::uint16_t right, start, count;
+};
+static_assert(2 * kSubtreeLeaves <= 65536, "staged links fit 16 bits");
+
 /// The final nodes before they move to their place: a subtree over [first, last] emits its nodes from
-/// 2·first on (it has at most 2·(last-first)+1) with right child ids relative to its root, and its references
-/// from `first` on in the slot array. A leaf has a count of at least 1 and an internal node 0; an internal node's
-/// left child follows it in pre-order, so no left child id is staged.
+/// 2·first on (it has at most 2·(last-first)+1), and its references from `first` on in the slot array.
 struct Staged {
     NoInitVector<Aabb> box;
-    NoInitVector<std::int32_t> right, prim_start, prim_count;
+    NoInitVector<StagedLinks> links;
     NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
 };
 
@@ -216,19 +222,18 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
         const Fit& node = fit[f.node];
         const std::int32_t at = base + f.index;
         staged.box[at] = node.box;
-        staged.prim_start[at] = q;
+        const auto start = static_cast<std::uint16_t>(q - first);
         if (node.final_size == 1) {
             std::int32_t* ids = staged.slots.data() + first + f.first;
             const std::int32_t kept = sort_and_merge(ids, f.last - f.first + 1);
             if (q < first + f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
-            staged.prim_count[at] = kept;
+            staged.links[at] = {0, start, static_cast<std::uint16_t>(kept)};
             q += kept;
             continue;
         }
         const std::int32_t s = f.node - kInner, l = ws.left[s], r = ws.right[s];
         const std::int32_t right_index = f.index + 1 + fit[l].final_size;
-        staged.right[at] = right_index;
-        staged.prim_count[at] = 0;
+        staged.links[at] = {static_cast<std::uint16_t>(right_index), start, 0};
         stack[top++] = {r, s + 1, f.last, right_index};
         stack[top++] = {l, f.first, s, f.index + 1};
     }
@@ -311,9 +316,7 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     Staged staged;
     const std::size_t max_nodes = static_cast<std::size_t>(2 * m - 1);
     staged.box.resize(max_nodes);
-    staged.right.resize(max_nodes);
-    staged.prim_start.resize(max_nodes);
-    staged.prim_count.resize(max_nodes);
+    staged.links.resize(max_nodes);
     staged.slots.resize(static_cast<std::size_t>(m));
     const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
 #pragma omp parallel num_threads(threads)
@@ -379,15 +382,15 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     for (std::int64_t i = 0; i < num_subtrees; ++i) {
         const Subtree& t = subtrees[i];
         if (t.node_offset < 0) continue;
-        const std::int32_t from = 2 * t.first, shift = t.prim_offset - t.first;
+        const std::int32_t from = 2 * t.first;
         for (std::int32_t j = 0; j < t.fit.final_size; ++j) {
             const std::int32_t src = from + j, dst = t.node_offset + j;
             out.box[dst] = staged.box[src];
-            const std::int32_t count = staged.prim_count[src];
-            out.left[dst] = count > 0 ? -1 : dst + 1;
-            out.right[dst] = count > 0 ? -1 : staged.right[src] + t.node_offset;
-            out.prim_start[dst] = staged.prim_start[src] + shift;
-            out.prim_count[dst] = count;
+            const StagedLinks links = staged.links[src];
+            out.left[dst] = links.count > 0 ? -1 : dst + 1;
+            out.right[dst] = links.count > 0 ? -1 : links.right + t.node_offset;
+            out.prim_start[dst] = links.start + t.prim_offset;
+            out.prim_count[dst] = links.count;
         }
         if (moved)
             std::copy(staged.slots.begin() + t.first, staged.slots.begin() + t.first + t.kept,
