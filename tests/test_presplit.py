@@ -220,6 +220,23 @@ def test_bvh_over_split_references_is_valid_on_tiny_meshes(n):
     assert_valid_bvh(bvh.to_numpy(), v, f, allow_duplicates=True)
 
 
+@pytest.mark.parametrize("builder", BUILDERS_WITH_PRESPLIT)
+@pytest.mark.parametrize("beta", [0.0, 0.3, 2.0])
+def test_each_leafs_triangle_ids_are_sorted_with_repeats_merged(builder, beta):
+    """The collapse (§3.1) sorts a leaf's ids and merges the pieces of one triangle: within every leaf the ids
+    strictly increase, for leaves of every size (most hold 1 to 3)."""
+    v, f = scene_arrays("sponza")
+    a = trbvh.build(v, f, builder=builder, split_budget=beta).to_numpy()
+    leaf = a["children"][:, 0] < 0
+    start, count = a["prim_start"][leaf], a["prim_count"][leaf]
+    ids = a["prim_ids"]
+    # Each id but a leaf's first against the one before it.
+    later = np.ones(len(ids), dtype=bool)
+    later[start] = False
+    assert count.min() >= 1 and set(np.unique(count)[:3]) == {1, 2, 3}
+    assert np.all(ids[1:][later[1:]] > ids[:-1][later[1:]])
+
+
 def test_stats_count_references_before_and_after_the_collapse_merges_repeats():
     v, f = scene_arrays("sponza")
     _, prims = presplit_references(v, f, 0.3)

@@ -21,9 +21,9 @@ inline void order(std::int32_t& a, std::int32_t& b) {
 
 /// Sorts the n triangle ids of one final leaf and merges repeats of one triangle; returns how many remain.
 /// Leaves of 2 and 3 (most of them: 63% of dragon's LBVH leaves, against 33% of 1) are sorted and merged by
-/// selects, whose outcome no branch predicts; up to 8 by insertion (core/leaf_ids.hpp, which the GPU's collapse
-/// uses for leaves of up to 32), more by std::sort. Every way the ids come out sorted with repeats merged, as on
-/// the GPU.
+/// selects, so that no branch has to guess the order of their ids; up to 8 by insertion (core/leaf_ids.hpp, which
+/// the GPU's collapse uses for leaves of up to 32), more by std::sort. Either way the ids come out sorted with
+/// repeats merged, as on the GPU.
 inline std::int32_t sort_and_merge(std::int32_t* ids, std::int32_t n) {
     if (n == 1) return 1;
     if (n == 2) {
