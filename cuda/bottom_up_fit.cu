@@ -8,16 +8,18 @@ namespace trbvh::cuda {
 
 namespace {
 
-/// Thread k walks up from leaf k carrying the box, N, C (and with `kPlan` the final size) of the node it
-/// comes from, so that at a parent it reads only the sibling's, once the counter lets it in; the
-/// parent's children and parent, which the fit never changes, are read before the counter.
+/// Thread k walks up from leaf k carrying the box, N, C (and with `kPlan` the final size and height) of the
+/// node it comes from, so that at a parent it reads only the sibling's, once the counter lets it in; the
+/// parent's children and parent, which the fit never changes, are read before the counter. A counter is
+/// spent once its second walk has passed: with `kPlan` it keeps its node's height in the final tree for
+/// the walk that visits the parent.
 template <bool kPlan>
 __global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
     std::int32_t node = t.m - 1 + k;
     Aabb box = t.box[node];
-    std::int32_t count = 1, final_size = 1;
+    std::int32_t count = 1, final_size = 1, height = 0;
     float cost = collapsed_cost(sah, box.half_area(), 1);
     t.count[node] = count;
     t.cost[node] = cost;
@@ -43,6 +45,10 @@ __global__ void fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, C
             final_size = choice.as_leaf ? 1 : 1 + final_size + final_size_of(t, plan.final_size, sibling);
             plan.final_size[p] = final_size;
             if (choice.as_leaf && count > kThreadSortMax) atomicAdd(plan.large_bound, 1);
+            const auto sibling_height = t.is_leaf(sibling) ? 0 : static_cast<std::int32_t>(arrivals[sibling]);
+            height = choice.as_leaf ? 0 : 1 + max(height, sibling_height);
+            arrivals[p] = static_cast<std::uint32_t>(height);
+            if (up < 0) *plan.depth = height;
         } else {
             t.area[p] = area;
         }

@@ -67,10 +67,11 @@ private:
     std::size_t working_ = 0;
 };
 
-/// Morton codes, sort, hierarchy and fit: the LBVH of Karras 2012 as §3.1 builds it. With `plan` the fit
-/// also decides the collapse (for a tree that no optimization changes afterwards).
+/// Morton codes, sort, hierarchy and fit: the LBVH of Karras 2012 as §3.1 builds it. With `planned` (two
+/// ints: the large-leaf bound and the depth) the fit also decides the collapse (for a tree that no
+/// optimization changes afterwards).
 DeviceTree build_lbvh_tree(DeviceReferences& refs, const BuildConfig& config, StageEvents& timer,
-                           MemoryWatch& memory, std::int32_t* large_bound) {
+                           MemoryWatch& memory, std::int32_t* planned) {
     const std::size_t m = refs.size();
     DeviceBuffer<std::uint64_t> codes(m, "Morton codes");
     DeviceBuffer<std::int32_t> order(m, "sort order");
@@ -94,8 +95,9 @@ DeviceTree build_lbvh_tree(DeviceReferences& refs, const BuildConfig& config, St
     order.reset();
     refs = DeviceReferences{};
     separate_boxes.reset();
-    const CollapsePlan plan{reinterpret_cast<std::int32_t*>(tree.area.data()), large_bound};
-    bottom_up_fit(tree.view(), config.sah, large_bound ? &plan : nullptr);
+    const CollapsePlan plan{reinterpret_cast<std::int32_t*>(tree.area.data()), planned,
+                            planned ? planned + 1 : nullptr};
+    bottom_up_fit(tree.view(), config.sah, planned ? &plan : nullptr);
     timer.lap("fit");
     return tree;
 }
@@ -133,16 +135,16 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
         out.num_split_references = refs.size();
         const bool may_repeat = refs.size() > mesh.num_faces;
         // The LBVH's collapse is decided by its fit; the treelets change the tree after it.
-        DeviceBuffer<std::int32_t> large_bound(config.builder == Builder::Lbvh ? 1 : 0, "large-leaf bound");
-        if (large_bound.size())
-            check(cudaMemsetAsync(large_bound.data(), 0, large_bound.bytes(), backend_stream()), "large-leaf bound");
-        DeviceTree tree = build_lbvh_tree(refs, config, timer, memory, large_bound.data());
+        DeviceBuffer<std::int32_t> planned(config.builder == Builder::Lbvh ? 2 : 0, "collapse plan counts");
+        if (planned.size())
+            check(cudaMemsetAsync(planned.data(), 0, planned.bytes(), backend_stream()), "collapse plan counts");
+        DeviceTree tree = build_lbvh_tree(refs, config, timer, memory, planned.data());
         if (config.builder == Builder::Trbvh) {  // §3.1, Fig. 3: rounds of treelet optimization (§4)
             optimize_treelets(tree.view(), config);
             timer.lap("optimize");
         }
         memory.collapse_begins();
-        leaf_collapse(tree, config.sah, may_repeat, config.builder == Builder::Lbvh, large_bound.data(), out,
+        leaf_collapse(tree, config.sah, may_repeat, config.builder == Builder::Lbvh, planned.data(), out,
                       raise_if_bad_input);
         timer.lap("collapse");
     }

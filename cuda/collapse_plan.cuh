@@ -20,6 +20,8 @@ struct CollapsePlan {
     std::int32_t* final_size;
     /// Collapsed nodes too large for a thread's sort: an upper bound of the large final leaves.
     std::int32_t* large_bound;
+    /// The final tree's depth, for a plan the fit takes (it follows the heights up to the root); else null.
+    std::int32_t* depth;
 };
 
 /// The final subtree size of node v: 1 for a leaf of the intermediate tree, else its entry.

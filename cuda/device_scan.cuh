@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cub/device/device_scan.cuh>
+#include <cuda/functional>
 
 #include <cstdint>
 
@@ -28,6 +29,17 @@ void inclusive_sum(const In* in, Out* out, std::int64_t n) {
     check(cub::DeviceScan::InclusiveSum(nullptr, bytes, in, out, n, backend_stream()), "cub::DeviceScan");
     DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
     check(cub::DeviceScan::InclusiveSum(temp.data(), bytes, in, out, n, backend_stream()), "cub::DeviceScan");
+}
+
+/// data[i] = max(init, data[0], ..., data[i - 1]), in place, for i < n.
+template <class T>
+void exclusive_max_in_place(T* data, T init, std::int64_t n) {
+    std::size_t bytes = 0;
+    check(cub::DeviceScan::ExclusiveScan(nullptr, bytes, data, ::cuda::maximum<>{}, init, n, backend_stream()),
+          "cub::DeviceScan");
+    DeviceBuffer<unsigned char> temp(bytes, "scan temporaries");
+    check(cub::DeviceScan::ExclusiveScan(temp.data(), bytes, data, ::cuda::maximum<>{}, init, n, backend_stream()),
+          "cub::DeviceScan");
 }
 
 }  // namespace trbvh::cuda

@@ -234,6 +234,70 @@ __global__ void emit_tree(EmitArgs a) {
     if (lane == 0) atomicMax(a.depth, deepest);
 }
 
+// Pre-order from leaf ranges, for a tree numbered by them (the LBVH's: every node holds the leaves of a range
+// of positions, an internal node's id one end of its range). A node precedes another in pre-order when its
+// range begins earlier, or begins at the same position and is larger (an ancestor). The final nodes that
+// begin at position p form a chain: the largest node that begins there (the root for p = 0, otherwise
+// the right child of the node that splits after p - 1) and its left children down to a final leaf. So a
+// final node's index is the number of final nodes in the chains of the positions before p, plus its place
+// in p's chain; a position strictly inside a final leaf's range begins no final node. Both follow from
+// two scans over the positions, and no node waits for its parent. The chains' lengths and their first
+// indices live in the tree's parent array, which nothing reads afterwards; their reaches in its costs.
+
+/// The largest node whose range begins at position p: the root for p = 0, internal node p where its range
+/// begins at p (its left child is leaf p, or an internal node whose range begins at p), else leaf p.
+__device__ std::int32_t chain_top(const TreeView& t, std::int32_t p) {
+    if (p == 0 || p >= t.m - 1) return p == 0 ? 0 : t.m - 1 + p;
+    const std::int32_t l = t.left[p];
+    const bool begins_here = l == t.m - 1 + p || (!t.is_leaf(l) && l - t.count[l] + 1 == p);
+    return begins_here ? p : t.m - 1 + p;
+}
+
+/// Per position p: the length of its chain down to the first node Eq. 2 makes a leaf (chain[p]) and the last
+/// position that node covers (reach[p]).
+__global__ void chain_lengths(TreeView t, const std::int32_t* final_size, std::int32_t* chain, std::int32_t* reach) {
+    const std::int32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p >= t.m) return;
+    std::int32_t x = chain_top(t, p), length = 1;
+    while (final_size_of(t, final_size, x) != 1) {
+        x = t.left[x];
+        ++length;
+    }
+    chain[p] = length;
+    reach[p] = p + t.count[x] - 1;
+}
+
+/// A position that a final leaf beginning before it covers (the largest reach before it is at least p)
+/// begins no final node.
+__global__ void drop_covered_chains(std::int32_t m, const std::int32_t* reach_before, std::int32_t* chain) {
+    const std::int32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p < m && reach_before[p] >= p) chain[p] = 0;
+}
+
+/// Emits the chain of position p from final index first[p] on: its internal nodes, then its final leaf (a
+/// position whose chain was dropped has none: the next one starts at the same index). A node's references
+/// begin at p, the first position it covers.
+__global__ void emit_chains(EmitArgs a, const std::int32_t* first) {
+    const std::int32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p >= a.t.m) return;
+    std::int32_t i = first[p];
+    if ((p + 1 < a.t.m ? first[p + 1] : a.num_final) == i) return;
+    for (std::int32_t x = chain_top(a.t, p);; ++i) {
+        a.box[i] = a.t.box[x];
+        a.prim_start[i] = p;
+        if (final_size_of(a.t, a.final_size, x) == 1) {
+            emit_leaf(a, i, x, p);
+            return;
+        }
+        const std::int32_t l = a.t.left[x];
+        a.left[i] = i + 1;
+        a.right[i] = i + 1 + final_size_of(a.t, a.final_size, l);
+        a.prim_count[i] = 0;
+        if (a.freed) a.freed[i] = 0;
+        x = l;
+    }
+}
+
 /// Merges the repeats of one large leaf, sorted by CUB into `sorted`, back into its range of `slots`.
 __global__ void merge_large_leaves(std::int32_t capacity, LargeLeaves large, const std::int32_t* sorted,
                                    std::int32_t* slots, std::int32_t* prim_count, std::int32_t* freed) {
@@ -290,11 +354,25 @@ void sort_large_leaves(std::int32_t capacity, const LargeLeaves& large, std::int
     check_launch("merge_large_leaves");
 }
 
+/// The chains of every position and their first final indices (emit_chains), into the tree's parent array.
+std::int32_t* chain_starts(const DeviceTree& tree, const std::int32_t* final_size) {
+    const TreeView t = tree.view();
+    cudaStream_t s = backend_stream();
+    std::int32_t* chain = tree.parent.data();
+    auto* reach = reinterpret_cast<std::int32_t*>(tree.cost.data());
+    chain_lengths<<<blocks_for(t.m), kBlockSize, 0, s>>>(t, final_size, chain, reach);
+    check_launch("chain_lengths");
+    exclusive_max_in_place(reach, std::int32_t{-1}, t.m);
+    drop_covered_chains<<<blocks_for(t.m), kBlockSize, 0, s>>>(t.m, reach, chain);
+    check_launch("drop_covered_chains");
+    exclusive_sum(chain, chain, t.m);
+    return chain;
+}
+
 }  // namespace
 
 void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool numbered_by_ranges,
-                   const std::int32_t* planned_large_bound,
-                   DeviceBvh& out, const std::function<void()>& after_first_sync) {
+                   const std::int32_t* planned, DeviceBvh& out, const std::function<void()>& after_first_sync) {
     const TreeView t = tree.view();
     const std::int32_t m = t.m;
     out.num_nodes = out.num_references = 0;
@@ -308,15 +386,15 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     auto* final_size = reinterpret_cast<std::int32_t*>(tree.area.data());
     std::int32_t num_final = 1, large_bound = 0;
     {
-        DeviceBuffer<std::int32_t> counters(planned_large_bound ? 0 : m, "collapse counters");  // bound, arrivals
-        if (!planned_large_bound) {
+        DeviceBuffer<std::int32_t> counters(planned ? 0 : m, "collapse counters");  // bound, arrivals
+        if (!planned) {
             check(cudaMemsetAsync(counters.data(), 0, counters.bytes(), s), "collapse counters");
             collapse_plan<<<blocks_for(m), kBlockSize, 0, s>>>(
-                t, sah, reinterpret_cast<std::uint32_t*>(counters.data() + 1), {final_size, counters.data()});
+                t, sah, reinterpret_cast<std::uint32_t*>(counters.data() + 1), {final_size, counters.data(), nullptr});
             check_launch("collapse_plan");
         }
         std::uint64_t* words = pinned_words() + kPinnedCollapse;
-        check(cudaMemcpyAsync(words, planned_large_bound ? planned_large_bound : counters.data(), sizeof(std::int32_t),
+        check(cudaMemcpyAsync(words, planned ? planned : counters.data(), sizeof(std::int32_t),
                               cudaMemcpyDeviceToHost, s),
               "reading the collapse counts");
         if (m > 1)
@@ -327,6 +405,10 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
         large_bound = *reinterpret_cast<const std::int32_t*>(words);
         if (m > 1) num_final = *reinterpret_cast<const std::int32_t*>(words + 1);
     }
+    // A tree numbered by leaf ranges whose fit planned the collapse is emitted from its positions' chains;
+    // any other by handing nodes down in pre-order.
+    const bool by_ranges = numbered_by_ranges && planned;
+    const std::int32_t* first = by_ranges ? chain_starts(tree, final_size) : nullptr;
     tree.cost.reset();
 
     out.box = DeviceBuffer<Aabb>(num_final, "BVH boxes");
@@ -346,16 +428,25 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     const LargeLeaves large{large_buf.data(), large_buf.data() + 1, large_buf.data() + 1 + large_bound,
                             large_buf.data() + 1 + 2 * large_bound};
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
-    DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
-    check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
-    check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
-    check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
-    const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
-    emit_tree<<<blocks, kBlockSize, 0, s>>>({t, final_size, num_final, out.box.data(), out.left.data(),
-                                             out.right.data(), out.prim_start.data(), out.prim_count.data(),
-                                             slots.data(), in_place, freed.data(), large, next_index.data(),
-                                             out.trace.depth.data()});
-    check_launch("emit_tree");
+    const EmitArgs args{t, final_size, num_final, out.box.data(), out.left.data(), out.right.data(),
+                        out.prim_start.data(), out.prim_count.data(), slots.data(), in_place, freed.data(), large,
+                        nullptr, out.trace.depth.data()};
+    if (by_ranges) {
+        check(cudaMemcpyAsync(out.trace.depth.data(), planned + 1, sizeof(std::int32_t), cudaMemcpyDeviceToDevice, s),
+              "tree depth");
+        emit_chains<<<blocks_for(m), kBlockSize, 0, s>>>(args, first);
+        check_launch("emit_chains");
+    } else {
+        DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
+        check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
+        check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
+        check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
+        EmitArgs handoff = args;
+        handoff.next_index = next_index.data();
+        const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
+        emit_tree<<<blocks, kBlockSize, 0, s>>>(handoff);
+        check_launch("emit_tree");
+    }
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());
 
     out.num_references = static_cast<std::size_t>(m);

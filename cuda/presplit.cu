@@ -2,6 +2,8 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
@@ -36,102 +38,142 @@ struct MeshPointers {
     }
 };
 
+/// p_t of every triangle (Eq. 6), and the largest of them: priorities are >= +0, whose bit patterns order as ints.
 __global__ void priorities(MeshPointers mesh, const std::int32_t* prim, std::int64_t m, const Aabb* grid_bounds,
-                           float* priority) {
+                           float* priority, int* max_bits) {
     const std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x;
-    if (t >= m) return;
-    Vec3 a, b, c;
-    mesh.triangle(prim[t], a, b, c);
-    priority[t] = split_priority(morton_grid(*grid_bounds), a, b, c);
-}
-
-// §5.1's parallel reductions over the priorities. Each is an integer sum or a maximum, exact in any order.
-__global__ void max_priority_kernel(const float* priority, std::int64_t m, int* out) {
-    int best = 0;  // priorities are >= +0, whose bit patterns order as ints
-    for (std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; t < m;
-         t += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
-        best = max(best, __float_as_int(priority[t]));
-    for (int offset = 16; offset >= 1; offset /= 2) best = max(best, __shfl_xor_sync(0xffffffffu, best, offset));
-    if ((threadIdx.x & 31) == 0) atomicMax(out, best);
-}
-
-struct FixedPointTerm {
-    const float* priority;
-    int e_max;
-    __device__ unsigned long long operator()(std::int64_t t) const { return priority_fixed_point(priority[t], e_max); }
-};
-
-struct SplitCountTerm {
-    const float* priority;
-    double d;
-    std::int64_t cap;
-    __device__ unsigned long long operator()(std::int64_t t) const {
-        return static_cast<unsigned long long>(split_count(d, priority[t], cap));
+    int bits = 0;
+    if (t < m) {
+        Vec3 a, b, c;
+        mesh.triangle(prim[t], a, b, c);
+        const float p = split_priority(morton_grid(*grid_bounds), a, b, c);
+        priority[t] = p;
+        bits = __float_as_int(p);
     }
-};
+    bits = __reduce_max_sync(0xffffffffu, bits);
+    if ((threadIdx.x & 31) == 0 && bits != 0) atomicMax(max_bits, bits);
+}
 
-template <class Term>
-__global__ void sum_terms(std::int64_t m, Term term, unsigned long long* out) {
+/// §5.1's parallel reductions over the priorities. Each is an integer sum, exact in any order.
+/// Σp_t in split.hpp's fixed point, relative to the exponent of the largest p_t (max_bits, from priorities).
+__global__ void fixed_point_sum(const float* priority, std::int64_t m, const int* max_bits, unsigned long long* out) {
+    int e_max;
+    frexpf(__int_as_float(*max_bits), &e_max);
     unsigned long long sum = 0;
     for (std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; t < m;
          t += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
-        sum += term(t);
+        sum += priority_fixed_point(priority[t], e_max);
     for (int offset = 16; offset >= 1; offset /= 2) sum += __shfl_xor_sync(0xffffffffu, sum, offset);
     if ((threadIdx.x & 31) == 0 && sum != 0) atomicAdd(out, sum);
 }
 
-unsigned reduction_blocks(std::int64_t m) {
-    const unsigned b = blocks_for(static_cast<std::size_t>(m));
-    return b == 0 ? 1u : (b < 1024u ? b : 1024u);
+/// Values of D whose Σ min(⌊D·p_t⌋, cap) one pass takes together: a whole block of bisection rounds.
+constexpr int kMaxCandidates = 64;
+struct Candidates {
+    double d[kMaxCandidates];
+    int n;
+};
+
+constexpr int kTotalsBlock = 256;  ///< kTotalsBlock / kMaxCandidates threads share each candidate
+constexpr int kTotalsChunk = 1024;  ///< priorities a block stages in shared memory at a time
+
+/// Σ min(⌊D·p_t⌋, cap) for every candidate D at once: a block stages a chunk of priorities, and the
+/// threads of one candidate go through it together.
+__global__ void __launch_bounds__(kTotalsBlock)
+    split_totals(const float* priority, std::int64_t m, Candidates c, std::int64_t cap, unsigned long long* out) {
+    __shared__ float chunk[kTotalsChunk];
+    __shared__ unsigned long long block_sum[kMaxCandidates];
+    constexpr int kGroups = kTotalsBlock / kMaxCandidates;
+    const int j = static_cast<int>(threadIdx.x) % kMaxCandidates, group = static_cast<int>(threadIdx.x) / kMaxCandidates;
+    if (threadIdx.x < kMaxCandidates) block_sum[threadIdx.x] = 0;
+    const double d = j < c.n ? c.d[j] : 0.0;
+    unsigned long long sum = 0;
+    for (std::int64_t base = blockIdx.x * static_cast<std::int64_t>(kTotalsChunk); base < m;
+         base += static_cast<std::int64_t>(gridDim.x) * kTotalsChunk) {
+        __syncthreads();
+        for (int k = static_cast<int>(threadIdx.x); k < kTotalsChunk; k += kTotalsBlock)
+            chunk[k] = base + k < m ? priority[base + k] : 0.0f;
+        __syncthreads();
+        if (j < c.n)
+            for (int k = group; k < kTotalsChunk; k += kGroups)
+                sum += static_cast<unsigned long long>(split_count(d, chunk[k], cap));
+    }
+    __syncthreads();
+    if (j < c.n && sum != 0) atomicAdd(&block_sum[j], sum);
+    __syncthreads();
+    if (static_cast<int>(threadIdx.x) < c.n && block_sum[threadIdx.x] != 0)
+        atomicAdd(&out[threadIdx.x], block_sum[threadIdx.x]);
 }
 
-/// The sums split_scale (core/split_scale.hpp) asks for, each a reduction on the GPU read back at once.
-class Reducer {
+unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
+    const std::int64_t b = (m + per_block - 1) / per_block;
+    return b < 1 ? 1u : (b < 1024 ? static_cast<unsigned>(b) : 1024u);
+}
+
+/// The sums split_scale (core/split_scale.hpp) asks for, on the GPU. The maximum comes with the priorities
+/// and Σp_t follows it without a trip to the host; the sums of a block of bisection rounds, which split_scale
+/// hands over in advance, are taken in one pass and kept for it to ask.
+class DevicePrioritySums {
 public:
-    Reducer(const float* priority, std::int64_t m, std::int64_t s_max)
-        : priority_(priority), m_(m), s_max_(s_max), result_(1, "split reductions") {}
+    DevicePrioritySums(const float* priority, std::int64_t m, std::int64_t s_max, const int* max_bits)
+        : priority_(priority), m_(m), s_max_(s_max), max_bits_(max_bits), result_(kMaxCandidates, "split sums") {}
 
     float max_priority() {
-        check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), backend_stream()), "split reductions");
-        max_priority_kernel<<<reduction_blocks(m_), kBlockSize, 0, backend_stream()>>>(
-            priority_, m_, reinterpret_cast<int*>(result_.data()));
-        check_launch("max_priority");
-        const unsigned long long bits = read();
-        float p;
-        const int low = static_cast<int>(bits & 0xffffffffu);
-        std::memcpy(&p, &low, sizeof(p));
-        return p;
+        cudaStream_t s = backend_stream();
+        check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), s), "split sums");
+        fixed_point_sum<<<reduction_blocks(m_, kBlockSize), kBlockSize, 0, s>>>(priority_, m_, max_bits_,
+                                                                                 result_.data());
+        check_launch("fixed_point_sum");
+        std::uint64_t* words = pinned_words() + kPinnedPresplit;
+        check(cudaMemcpyAsync(words, max_bits_, sizeof(int), cudaMemcpyDeviceToHost, s), "reading a split sum");
+        check(cudaMemcpyAsync(words + 1, result_.data(), sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
+              "reading a split sum");
+        synchronize("reading a split sum");
+        float p_max;
+        std::memcpy(&p_max, words, sizeof(p_max));
+        fixed_sum_ = words[1];
+        return p_max;
     }
 
-    double priority_sum(int e_max) {
-        return std::ldexp(static_cast<double>(sum(FixedPointTerm{priority_, e_max})), e_max - 32);
-    }
+    /// The fixed-point sum taken by max_priority, whose e_max split_scale passes back.
+    double priority_sum(int e_max) const { return std::ldexp(static_cast<double>(fixed_sum_), e_max - 32); }
 
-    /// Σ min(⌊D·p_t⌋, s_max + 1).
     std::int64_t total_splits(double d) {
-        return static_cast<std::int64_t>(sum(SplitCountTerm{priority_, d, s_max_ + 1}));
+        for (const auto& [value, count] : known_)
+            if (value == d) return count;
+        return take({d}).front();
+    }
+
+    void prefetch(const std::vector<double>& ds) {
+        const std::vector<std::int64_t> counts = take(ds);
+        known_.clear();
+        for (std::size_t k = 0; k < counts.size(); ++k) known_.emplace_back(ds[k], counts[k]);
     }
 
 private:
-    template <class Term>
-    unsigned long long sum(Term term) {
-        check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), backend_stream()), "split reductions");
-        sum_terms<<<reduction_blocks(m_), kBlockSize, 0, backend_stream()>>>(m_, term, result_.data());
-        check_launch("sum_terms");
-        return read();
-    }
-
-    unsigned long long read() {
-        unsigned long long v = 0;
-        check(cudaMemcpyAsync(&v, result_.data(), sizeof(v), cudaMemcpyDeviceToHost, backend_stream()),
-              "reading a split reduction");
-        synchronize("reading a split reduction");
-        return v;
+    std::vector<std::int64_t> take(const std::vector<double>& ds) {
+        if (ds.empty()) return {};
+        Candidates c{};
+        c.n = static_cast<int>(ds.size() < kMaxCandidates ? ds.size() : kMaxCandidates);
+        for (int k = 0; k < c.n; ++k) c.d[k] = ds[static_cast<std::size_t>(k)];
+        cudaStream_t s = backend_stream();
+        check(cudaMemsetAsync(result_.data(), 0, result_.bytes(), s), "split sums");
+        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, c, s_max_ + 1,
+                                                                                  result_.data());
+        check_launch("split_totals");
+        std::uint64_t* words = pinned_words() + kPinnedPresplit + 2;
+        check(cudaMemcpyAsync(words, result_.data(), c.n * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
+              "reading a split sum");
+        synchronize("reading a split sum");
+        return std::vector<std::int64_t>(words, words + c.n);
     }
 
     const float* priority_;
     std::int64_t m_, s_max_;
+    const int* max_bits_;
     DeviceBuffer<unsigned long long> result_;
+    unsigned long long fixed_sum_ = 0;
+    std::vector<std::pair<double, std::int64_t>> known_;
 };
 
 /// s_t + 1, the slots of triangle t; slot_count[m] = 0 so that an exclusive scan also gives the total.
@@ -166,6 +208,7 @@ struct SplitOutput {
     std::int32_t* filled;
     PoolTask* overflow;
     std::int32_t* overflow_count;
+    unsigned long long* unused;  ///< slots left empty by pieces too thin to cut
 
     __device__ void emit(std::int32_t pos, const Aabb& b, std::int32_t p) const {
         box[pos] = b;
@@ -243,6 +286,7 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
                 }
             } else {
                 out.emit(mine.pos, mine.task.box, mine.task.prim);  // too thin to cut: its splits go unused
+                atomicAdd(out.unused, static_cast<unsigned long long>(mine.task.splits));
             }
         }
         const unsigned first = __ballot_sync(0xffffffffu, push[0]);
@@ -271,14 +315,6 @@ __global__ void gather_filled(std::int64_t slots, const std::int32_t* filled, co
     dense_prim[index[i]] = prim[i];
 }
 
-template <class T>
-T read_one(const T* device_value, const char* what) {
-    T v;
-    check(cudaMemcpyAsync(&v, device_value, sizeof(T), cudaMemcpyDeviceToHost, backend_stream()), what);
-    synchronize(what);
-    return v;
-}
-
 unsigned pool_blocks() {
     static const unsigned blocks = [] {
         int device = 0, sms = 0;
@@ -305,72 +341,77 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     // §5.2: the priorities over the grid the LBVH of the unsplit triangles would use.
     DeviceBuffer<Aabb> grid_bounds = centroid_bounds(triangles);
     DeviceBuffer<float> priority(m, "split priorities");
+    // Counters: the largest priority's bits, the split task counter, the overflow count, the unused slots.
+    DeviceBuffer<unsigned long long> counters(4, "split counters");
+    check(cudaMemsetAsync(counters.data(), 0, counters.bytes(), s), "split counters");
+    int* max_bits = reinterpret_cast<int*>(counters.data());
     priorities<<<blocks_for(m), kBlockSize, 0, s>>>(mesh_ptrs, triangles.prim.data(), m, grid_bounds.data(),
-                                                    priority.data());
+                                                    priority.data(), max_bits);
     check_launch("split priorities");
-    Reducer reduce(priority.data(), m, s_max);
-    const double d = split_scale(reduce, s_max).d;
-    if (!(d > 0.0)) return triangles;
+    DevicePrioritySums sums(priority.data(), m, s_max, max_bits);
+    const SplitScale scale = split_scale(sums, s_max);
+    if (!(scale.d > 0.0)) return triangles;
 
-    // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone.
+    // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone. The search
+    // counted the splits, so the total needs no trip to the host.
+    const std::int64_t slots = m + scale.splits;
     DeviceBuffer<std::int64_t> offset(m + 1, "split slots");
     {
         DeviceBuffer<std::int64_t> counts(m + 1, "split slots");
-        slot_counts<<<blocks_for(m + 1), kBlockSize, 0, s>>>(priority.data(), m, d, s_max + 1, counts.data());
+        slot_counts<<<blocks_for(m + 1), kBlockSize, 0, s>>>(priority.data(), m, scale.d, s_max + 1, counts.data());
         check_launch("slot_counts");
         exclusive_sum(counts.data(), offset.data(), m + 1);
     }
     priority.reset();
-    const std::int64_t slots = read_one(offset.data() + m, "reading the split slot count");
 
-    // §5.1: the split tasks, through the warps' pools; pieces a full pool could not keep run again.
-    DeviceBuffer<Aabb> box(slots, "split reference boxes");
-    DeviceBuffer<std::int32_t> prim(slots, "split reference triangles");
+    // §5.1: the split tasks, through the warps' pools; pieces a full pool could not keep run again. The box
+    // array has room for the tree's boxes too (DeviceTree takes it over).
+    DeviceReferences out;
+    out.box = DeviceBuffer<Aabb>(2 * static_cast<std::size_t>(slots), "split reference boxes");
+    out.prim = DeviceBuffer<std::int32_t>(slots, "split reference triangles");
     DeviceBuffer<std::int32_t> filled(slots, "split slots in use");
     check(cudaMemsetAsync(filled.data(), 0, filled.bytes(), s), "split slots in use");
     // Tasks in the overflow own disjoint parts of the split forest, each with a split: at most s_max.
     DeviceBuffer<PoolTask> overflow, overflow_next(s_max, "split task overflow");
-    DeviceBuffer<unsigned long long> next(1, "split task counter");
-    DeviceBuffer<std::int32_t> overflow_count(1, "split task overflow");
-    DeviceBuffer<std::int32_t> index(slots, "split reference positions");
+    unsigned long long* next = counters.data() + 1;
+    auto* overflow_count = reinterpret_cast<std::int32_t*>(counters.data() + 2);
+    unsigned long long* unused = counters.data() + 3;
     TaskSource src{triangles.box.data(), triangles.prim.data(), offset.data(), nullptr, m};
-    std::int32_t reference_count = 0;
+    std::uint64_t* words = pinned_words() + kPinnedPresplit;
     while (true) {
-        check(cudaMemsetAsync(next.data(), 0, next.bytes(), s), "split task counter");
-        check(cudaMemsetAsync(overflow_count.data(), 0, overflow_count.bytes(), s), "split task overflow");
+        check(cudaMemsetAsync(next, 0, 2 * sizeof(unsigned long long), s), "split task counters");
         split_pool<<<pool_blocks(), kPoolWarps * kWarpWidth, 0, s>>>(
-            mesh_ptrs, grid_bounds.data(), src, next.data(),
-            {box.data(), prim.data(), filled.data(), overflow_next.data(), overflow_count.data()});
+            mesh_ptrs, grid_bounds.data(), src, next,
+            {out.box.data(), out.prim.data(), filled.data(), overflow_next.data(), overflow_count, unused});
         check_launch("split_pool");
-        exclusive_sum(filled.data(), index.data(), slots);
-        std::int32_t host[3];
-        check(cudaMemcpyAsync(&host[0], overflow_count.data(), sizeof(std::int32_t), cudaMemcpyDeviceToHost, s),
+        check(cudaMemcpyAsync(words, counters.data() + 2, 2 * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
               "reading the split task overflow");
-        check(cudaMemcpyAsync(&host[1], index.data() + (slots - 1), sizeof(std::int32_t), cudaMemcpyDeviceToHost, s),
-              "reading the split reference count");
-        check(cudaMemcpyAsync(&host[2], filled.data() + (slots - 1), sizeof(std::int32_t), cudaMemcpyDeviceToHost, s),
-              "reading the split reference count");
-        synchronize("reading the split reference count");
-        reference_count = host[1] + host[2];
-        if (host[0] == 0) break;
+        synchronize("reading the split task overflow");
+        const auto pending = static_cast<std::int64_t>(words[0] & 0xffffffffu);
+        if (pending == 0) break;
         overflow = std::move(overflow_next);
         overflow_next = DeviceBuffer<PoolTask>(s_max, "split task overflow");
-        src = {nullptr, nullptr, nullptr, overflow.data(), host[0]};
+        src = {nullptr, nullptr, nullptr, overflow.data(), pending};
     }
-
-    // Close the gaps that pieces too thin to cut left, keeping the order, into a box array with room for
-    // the tree's boxes too (DeviceTree takes it over).
     triangles = DeviceReferences{};
     overflow.reset();
     overflow_next.reset();
     offset.reset();
-    DeviceReferences out;
     out.morton_bounds = std::move(grid_bounds);
-    out.box = DeviceBuffer<Aabb>(2 * static_cast<std::size_t>(reference_count), "split reference boxes");
-    out.prim = DeviceBuffer<std::int32_t>(reference_count, "split reference triangles");
-    gather_filled<<<blocks_for(slots), kBlockSize, 0, s>>>(slots, filled.data(), index.data(), box.data(), prim.data(),
-                                                           out.box.data(), out.prim.data());
+    const std::int64_t reference_count = slots - static_cast<std::int64_t>(words[1]);
+    if (reference_count == slots) return out;
+
+    // Close the gaps that pieces too thin to cut left, keeping the order.
+    DeviceBuffer<std::int32_t> index(slots, "split reference positions");
+    exclusive_sum(filled.data(), index.data(), slots);
+    DeviceBuffer<Aabb> dense_box(reference_count, "split reference boxes");
+    DeviceBuffer<std::int32_t> dense_prim(reference_count, "split reference triangles");
+    gather_filled<<<blocks_for(slots), kBlockSize, 0, s>>>(slots, filled.data(), index.data(), out.box.data(),
+                                                           out.prim.data(), dense_box.data(), dense_prim.data());
     check_launch("gather_filled");
+    check(cudaMemcpyAsync(out.box.data(), dense_box.data(), dense_box.bytes(), cudaMemcpyDeviceToDevice, s),
+          "split reference boxes");
+    out.prim = std::move(dense_prim);
     return out;
 }
 

@@ -53,6 +53,9 @@ public:
         return sum;
     }
 
+    /// One pass per sum asked for is cheaper here than many sums in one pass.
+    void prefetch(const std::vector<double>&) const {}
+
 private:
     const NoInitVector<float>& p_;
     std::int64_t m_, s_max_;

@@ -6,8 +6,36 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace trbvh {
+
+/// Rounds of bisection the paper finds enough (§5.1); a backend may take the sums of a whole block of them at once.
+constexpr int kSplitBisectionRounds = 6;
+
+/// The values of D that `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
+/// breadth-first order: entry k's interval is split at its midpoint, entry 2k + 1 takes the lower half (the
+/// midpoint gave too many splits), entry 2k + 2 the upper one. Midpoints that do not fall strictly inside
+/// their interval, where the bisection stops, are left out.
+inline std::vector<double> bisection_candidates(double lo, double hi, int rounds) {
+    struct Interval {
+        double lo, hi;
+    };
+    std::vector<Interval> level{{lo, hi}};
+    std::vector<double> out;
+    for (int r = 0; r < rounds; ++r) {
+        std::vector<Interval> next;
+        for (const Interval& i : level) {
+            const double mid = 0.5 * (i.lo + i.hi);
+            if (!(i.lo < mid && mid < i.hi)) continue;
+            out.push_back(mid);
+            next.push_back({i.lo, mid});
+            next.push_back({mid, i.hi});
+        }
+        level.swap(next);
+    }
+    return out;
+}
 
 /// D and the splits Σ min(⌊D·p_t⌋, s_max + 1) it gives.
 struct SplitScale {
@@ -20,6 +48,7 @@ struct SplitScale {
 ///   float max_priority();                            the largest p_t
 ///   double priority_sum(int e_max);                  Σp_t from split.hpp's fixed-point terms (an upper bound)
 ///   std::int64_t total_splits(double d);             Σ min(⌊d·p_t⌋, s_max + 1)
+///   void prefetch(const std::vector<double>& ds);    a hint: total_splits will be asked for some of these
 template <class Sums>
 SplitScale split_scale(Sums& sums, std::int64_t s_max) {
     if (s_max <= 0) return {0.0, 0};
@@ -39,12 +68,12 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
     double hi = count_lo > 0 ? lo * static_cast<double>(s_max) / static_cast<double>(count_lo)
                              : static_cast<double>(s_max + 1) / static_cast<double>(p_max);
 
-    constexpr int kPaperRounds = 6;  // §5.1: enough to come within 1% of s_max
     constexpr int kMaxRounds = 64;
     const std::int64_t target = s_max - s_max / 100;
     bool hi_exceeds = false;  // whether Σ⌊hi·p_t⌋ > s_max is known
+    int block_start = -1;     // the round whose candidates were last handed to prefetch
     for (int round = 0; round < kMaxRounds && count_lo < s_max; ++round) {
-        if (round >= kPaperRounds) {
+        if (round >= kSplitBisectionRounds) {
             if (count_lo >= target) break;
             if (!hi_exceeds) {
                 const std::int64_t count_hi = sums.total_splits(hi);
@@ -52,10 +81,15 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
                     lo = hi;
                     count_lo = count_hi;
                     hi *= 2.0;
+                    block_start = -1;  // an interval outside the candidates handed on
                     continue;
                 }
                 hi_exceeds = true;
             }
+        }
+        if (block_start < 0 || round - block_start >= kSplitBisectionRounds) {
+            block_start = round;
+            sums.prefetch(bisection_candidates(lo, hi, kSplitBisectionRounds));
         }
         const double mid = 0.5 * (lo + hi);
         if (!(lo < mid && mid < hi)) break;
