@@ -24,11 +24,31 @@ TreeArrays tree_arrays(const TreeView& t) {
     return {t.left, t.right, t.parent, t.box, t.area, t.count, t.cost, t.m - 1};
 }
 
-/// One round: thread k walks up from leaf k. `n` is a template parameter so that the treelet code's
-/// loops over leaves unroll and its small arrays stay in registers.
+/// The counter value that marks a walk's starting node; a counter counts at most 2 arrivals.
+constexpr std::uint32_t kStartsWalk = 3;
+
+/// Sets up the arrival counters of a round (§4.6). A node under γ references is no treelet root, and its C(n)
+/// is current (set from its children by the fit or by an earlier round, and nothing under it changes before a
+/// root above it is processed), so the walks need not pass through it: a root counts each child under γ as
+/// already arrived, and a root with both children under γ starts a walk of its own.
+__global__ void mark_walk_starts(TreeArrays t, std::int32_t min_count, std::uint32_t* arrivals) {
+    const std::int32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p >= t.num_internal) return;
+    std::uint32_t counter = 0;
+    if (t.count[p] >= min_count) {
+        const std::uint32_t below = static_cast<std::uint32_t>(t.count[t.left[p]] < min_count) +
+                                    static_cast<std::uint32_t>(t.count[t.right[p]] < min_count);
+        counter = below == 2 ? kStartsWalk : below;
+    }
+    arrivals[p] = counter;
+}
+
+/// One round: thread k starts a walk at internal node k if mark_walk_starts() chose it, so every node a walk
+/// visits is a treelet root (a parent holds at least its children's references). `n` is a template parameter
+/// so that the treelet code's loops over leaves unroll and its small arrays stay in registers.
 template <int N, int MinBlocks>
-__global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeArrays t, std::int32_t m, SahParams sah,
-                                                            std::int32_t min_count, SubsetSchedule schedule_in,
+__global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeArrays t, SahParams sah,
+                                                            SubsetSchedule schedule_in,
                                                             std::uint32_t* arrivals) {
     // The schedule in shared memory (raw storage: a __shared__ object cannot run its initializers).
     __shared__ std::uint32_t schedule_words[sizeof(SubsetSchedule) / 4];
@@ -41,8 +61,14 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
     CudaWarp warp;
     TreeletScratch& sc = scratch[threadIdx.x / kWarpWidth];
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    // The node this lane's walk visits next; -1 once the walk has ended.
-    std::int32_t p = k < m ? t.parent[t.num_internal + k] : -1;
+    // The node this lane's walk visits next; -1 once the walk has ended. Other walks may be counting at k
+    // already (hence an atomic read), but never at a starting node: no walk passes below it.
+    std::int32_t p = -1;
+    if (k < t.num_internal) {
+        const ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_device> counter(arrivals[k]);
+        if (counter.load(::cuda::memory_order_relaxed) == kStartsWalk) p = k;
+    }
+    bool starting = true;
     while (__any_sync(kFullMask, p >= 0)) {
         bool root = false;
         std::int32_t up = -1;
@@ -52,13 +78,14 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
             const std::int32_t l = t.left[p], r = t.right[p], count = t.count[p];
             const float area = t.area[p];
             up = t.parent[p];
-            if (second_arrival(arrivals, p)) {
+            if (starting || second_arrival(arrivals, p)) {
                 t.cost[p] = subtree_cost(sah, area, count, t.cost[l], t.cost[r]);
-                root = count >= min_count;
+                root = true;
             } else {
                 p = -1;
             }
         }
+        starting = false;
         // Switch from per-thread traversal to per-warp optimization (§4.6).
         std::uint32_t roots = __ballot_sync(kFullMask, root);
         // Every lane reads and rewrites the treelets, but only the lane that arrived second at a root acquired
@@ -82,17 +109,20 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
 template <int N>
 void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_count, const SubsetSchedule& schedule,
                   std::uint32_t* arrivals) {
-    const unsigned blocks = blocks_for(static_cast<std::size_t>(tree.m), kTreeletBlock);
+    const auto internal = static_cast<std::size_t>(tree.m - 1);
+    mark_walk_starts<<<blocks_for(internal), kBlockSize, 0, backend_stream()>>>(tree_arrays(tree), min_count, arrivals);
+    check_launch("mark_walk_starts");
+    const unsigned blocks = blocks_for(internal, kTreeletBlock);
     if constexpr (N == 7) {
         if (std::getenv("TRBVH_EXPERIMENT_OCCUPANCY")) {
-            treelet_round<N, 24><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), tree.m, sah,
-                                                                                 min_count, schedule, arrivals);
+            treelet_round<N, 24><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah, schedule,
+                                                                                 arrivals);
             check_launch("treelet_round");
             return;
         }
     }
-    treelet_round<N, 1><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), tree.m, sah, min_count,
-                                                                        schedule, arrivals);
+    treelet_round<N, 1><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah, schedule,
+                                                                        arrivals);
     check_launch("treelet_round");
 }
 
@@ -108,7 +138,6 @@ void optimize_treelets(const TreeView& tree, const BuildConfig& config) {
     std::int64_t gamma = config.gamma;
     for (int round = 0; round < config.rounds; ++round) {
         if (references < gamma) break;
-        check(cudaMemsetAsync(arrivals.data(), 0, arrivals.bytes(), backend_stream()), "treelet counters");
         const auto min_count = static_cast<std::int32_t>(gamma);
         switch (n) {
             case 3: launch_round<3>(tree, config.sah, min_count, schedule, arrivals.data()); break;

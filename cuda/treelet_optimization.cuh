@@ -1,8 +1,9 @@
 // Treelet optimization on the GPU (§4.6): each round is one kernel of per-thread bottom-up walks
-// (bottom_up_walk.cuh). At every step each lane that is the second to reach its node refreshes C(n); the
-// warp then ballots the nodes whose subtrees hold at least γ references and restructures those treelets
-// one after another, all 32 lanes on each (core/treelet.hpp over CudaWarp, one treelet per warp). γ is
-// multiplied by gamma_growth after each round.
+// (bottom_up_walk.cuh) that start at the lowest nodes holding at least γ references, since nodes below γ
+// are no treelet roots and keep their C(n). At every step each lane that is the second to reach its node
+// refreshes C(n); the warp then restructures the treelets of the nodes its lanes reached, one after
+// another, all 32 lanes on each (core/treelet.hpp over CudaWarp, one treelet per warp). γ is multiplied by
+// gamma_growth after each round.
 //
 // A node is processed only after all of its descendants and its treelet touches nothing outside its own
 // subtree, so the result does not depend on the order in which warps reach the nodes: it is the CPU's
