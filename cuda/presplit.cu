@@ -71,17 +71,21 @@ __global__ void fixed_point_sum(const float* priority, std::int64_t m, const int
 constexpr int kMaxCandidates = 64;
 struct Candidates {
     double d[kMaxCandidates];
+    double d_max;  ///< the largest of them
     int n;
 };
 
 constexpr int kTotalsBlock = 256;  ///< kTotalsBlock / kMaxCandidates threads share each candidate
 constexpr int kTotalsChunk = 1024;  ///< priorities a block stages in shared memory at a time
 
-/// Σ min(⌊D·p_t⌋, cap) for every candidate D at once: a block stages a chunk of priorities, and the
-/// threads of one candidate go through it together.
+/// Σ min(⌊D·p_t⌋, cap) for every candidate D at once. A block stages a chunk of priorities, keeping only those
+/// that the largest D splits at all (D·p_t >= 1; products round monotonically, so no smaller D splits the
+/// others), and the threads of one candidate go through them together. Integer sums: the order in which
+/// the kept priorities land is free.
 __global__ void __launch_bounds__(kTotalsBlock)
     split_totals(const float* priority, std::int64_t m, Candidates c, std::int64_t cap, unsigned long long* out) {
     __shared__ float chunk[kTotalsChunk];
+    __shared__ int kept;
     __shared__ unsigned long long block_sum[kMaxCandidates];
     constexpr int kGroups = kTotalsBlock / kMaxCandidates;
     const int j = static_cast<int>(threadIdx.x) % kMaxCandidates, group = static_cast<int>(threadIdx.x) / kMaxCandidates;
@@ -91,11 +95,21 @@ __global__ void __launch_bounds__(kTotalsBlock)
     for (std::int64_t base = blockIdx.x * static_cast<std::int64_t>(kTotalsChunk); base < m;
          base += static_cast<std::int64_t>(gridDim.x) * kTotalsChunk) {
         __syncthreads();
-        for (int k = static_cast<int>(threadIdx.x); k < kTotalsChunk; k += kTotalsBlock)
-            chunk[k] = base + k < m ? priority[base + k] : 0.0f;
+        if (threadIdx.x == 0) kept = 0;
+        __syncthreads();
+        for (int k = static_cast<int>(threadIdx.x); k < kTotalsChunk; k += kTotalsBlock) {
+            const float p = base + k < m ? priority[base + k] : 0.0f;
+            const bool splits = !(c.d_max * static_cast<double>(p) < 1.0);  // a NaN is kept, as split_count counts it
+            const std::uint32_t votes = __ballot_sync(0xffffffffu, splits);
+            const int lane = static_cast<int>(threadIdx.x) & 31;
+            int first = 0;
+            if (lane == 0 && votes != 0) first = atomicAdd(&kept, __popc(votes));
+            first = __shfl_sync(0xffffffffu, first, 0);
+            if (splits) chunk[first + __popc(votes & ((1u << lane) - 1u))] = p;
+        }
         __syncthreads();
         if (j < c.n)
-            for (int k = group; k < kTotalsChunk; k += kGroups)
+            for (int k = group; k < kept; k += kGroups)
                 sum += static_cast<unsigned long long>(split_count(d, chunk[k], cap));
     }
     __syncthreads();
@@ -155,7 +169,11 @@ private:
         if (ds.empty()) return {};
         Candidates c{};
         c.n = static_cast<int>(ds.size() < kMaxCandidates ? ds.size() : kMaxCandidates);
-        for (int k = 0; k < c.n; ++k) c.d[k] = ds[static_cast<std::size_t>(k)];
+        c.d_max = 0.0;
+        for (int k = 0; k < c.n; ++k) {
+            c.d[k] = ds[static_cast<std::size_t>(k)];
+            c.d_max = c.d[k] > c.d_max ? c.d[k] : c.d_max;
+        }
         cudaStream_t s = backend_stream();
         check(cudaMemsetAsync(result_.data(), 0, result_.bytes(), s), "split sums");
         split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, c, s_max_ + 1,
