@@ -1,5 +1,5 @@
 """Where a CUDA build's GPU time goes, kernel by kernel: builds one configuration of bench_cuda.py (after warm-ups)
-for Nsight Systems to record; bench/profile_cuda.sh runs it under nsys and writes the kernel and API summaries.
+between profiler start and stop; bench/profile_cuda.sh runs it under Nsight Compute and writes each kernel's duration.
 Usage: python bench/profile_cuda.py {lbvh,trbvh,trbvh-split} [--tiles 12] [--repeats 5]
 """
 
