@@ -1,8 +1,12 @@
 """The 60-bit Morton codes of §3.1 against a straightforward Python reference."""
 
 import numpy as np
+import pytest
 
 import trbvh
+
+# The CPU build computes codes by BMI2's bit deposit where the processor runs it fast, else by shifts and masks.
+METHODS = ["fastest", "portable"]
 
 
 def reference_codes(points, lo, hi):
@@ -27,15 +31,17 @@ def reference_codes(points, lo, hi):
     return np.array(codes, dtype=np.uint64)
 
 
-def test_morton_codes_match_reference_on_random_points():
+@pytest.mark.parametrize("method", METHODS)
+def test_morton_codes_match_reference_on_random_points(method):
     rng = np.random.default_rng(1)
     lo, hi = np.array([-3.0, 0.5, 10.0]), np.array([7.0, 0.75, 1e4])
     points = rng.uniform(lo, hi, size=(2000, 3)).astype(np.float32)
-    got = trbvh._core.morton_codes(points, lo.tolist(), hi.tolist())
+    got = trbvh._core.morton_codes(points, lo.tolist(), hi.tolist(), method)
     np.testing.assert_array_equal(got, reference_codes(points, lo, hi))
 
 
-def test_morton_codes_at_the_extremes():
+@pytest.mark.parametrize("method", METHODS)
+def test_morton_codes_at_the_extremes(method):
     lo, hi = [0.0, 0.0, 0.0], [1.0, 2.0, 4.0]
     points = np.array([
         lo, hi, [1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 4.0],
@@ -43,14 +49,31 @@ def test_morton_codes_at_the_extremes():
         [3.0, 9.0, 99.0],                 # above the grid: clamped to the last cell
         np.nextafter(np.float32(1.0), np.float32(0.0)) * np.array([1.0, 2.0, 4.0]),
     ], dtype=np.float32)
-    got = trbvh._core.morton_codes(points, lo, hi)
+    got = trbvh._core.morton_codes(points, lo, hi, method)
     np.testing.assert_array_equal(got, reference_codes(points, lo, hi))
     assert got[0] == 0
     assert int(got[1]) == 2**60 - 1, "the far corner sets all 60 bits"
 
 
-def test_flat_axis_maps_to_cell_zero():
+@pytest.mark.parametrize("method", METHODS)
+def test_flat_axis_maps_to_cell_zero(method):
     points = np.array([[0.5, 3.0, 0.5], [0.25, 3.0, 0.75]], dtype=np.float32)
-    got = trbvh._core.morton_codes(points, [0, 3, 0], [1, 3, 1])
+    got = trbvh._core.morton_codes(points, [0, 3, 0], [1, 3, 1], method)
     np.testing.assert_array_equal(got, reference_codes(points, [0, 3, 0], [1, 3, 1]))
     assert all((int(c) >> 1) & 0x249249249249249 == 0 for c in got)  # no y bit set
+
+
+def test_both_methods_give_the_same_codes_on_a_million_points():
+    """Every cell coordinate's bits land in the same places, NaN and out-of-grid points included."""
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-0.1, 1.1, size=(1_000_000, 3)).astype(np.float32)
+    points[::1000] = np.nan
+    fastest = trbvh._core.morton_codes(points, [0, 0, 0], [1, 1, 1], "fastest")
+    portable = trbvh._core.morton_codes(points, [0, 0, 0], [1, 1, 1], "portable")
+    np.testing.assert_array_equal(fastest, portable)
+    assert isinstance(trbvh._core.morton_uses_pdep(), bool)
+
+
+def test_unknown_method_is_refused():
+    with pytest.raises(ValueError, match="method"):
+        trbvh._core.morton_codes(np.zeros((1, 3), np.float32), [0, 0, 0], [1, 1, 1], "fast")

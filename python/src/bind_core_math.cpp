@@ -1,14 +1,15 @@
 // Bindings of the shared core math and the CPU radix sort, so tests can check them against straightforward
 // Python references.
 #include <algorithm>
+#include <string>
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "cpu/morton_codes.hpp"
 #include "cpu/radix_sort.hpp"
 #include "trbvh/core/karras_hierarchy.hpp"
-#include "trbvh/core/morton.hpp"
 #include "trbvh/core/split.hpp"
 
 namespace py = pybind11;
@@ -19,19 +20,23 @@ void bind_core_math(py::module_& m) {
     m.def(
         "morton_codes",
         [](const py::array_t<float, py::array::c_style | py::array::forcecast>& points, std::array<float, 3> lo,
-           std::array<float, 3> hi) {
+           std::array<float, 3> hi, const std::string& method) {
             if (points.ndim() != 2 || points.shape(1) != 3)
                 throw std::invalid_argument("points: expected shape (N, 3)");
-            const MortonGrid grid = morton_grid({{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}});
+            if (method != "fastest" && method != "portable")
+                throw std::invalid_argument("method: expected 'fastest' or 'portable', got '" + method + "'");
             const py::ssize_t n = points.shape(0);
             py::array_t<std::uint64_t> out(n);
-            const float* p = points.data();
-            std::uint64_t* o = out.mutable_data();
-            for (py::ssize_t i = 0; i < n; ++i) o[i] = morton_code(grid, {p[3 * i], p[3 * i + 1], p[3 * i + 2]});
+            cpu::morton_codes_of_points(points.data(), n, {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}},
+                                        out.mutable_data(),
+                                        method == "fastest" ? cpu::MortonMethod::Fastest : cpu::MortonMethod::Portable);
             return out;
         },
-        py::arg("points"), py::arg("lo"), py::arg("hi"),
-        "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1).");
+        py::arg("points"), py::arg("lo"), py::arg("hi"), py::arg("method") = "fastest",
+        "60-bit Morton codes of points on the 2^20-per-axis grid over [lo, hi] (paper §3.1), as the CPU build "
+        "computes them: 'fastest' with BMI2's bit deposit where morton_uses_pdep(), 'portable' by shifts and masks.");
+    m.def("morton_uses_pdep", &cpu::morton_uses_pdep,
+          "Whether the CPU build's Morton codes take BMI2's bit deposit on this processor.");
     m.def(
         "cube_root",
         [](const py::array_t<float, py::array::c_style | py::array::forcecast>& x) {
