@@ -135,10 +135,13 @@ def test_subtree_pass_equals_the_intermediate_tree_on_repeated_keys_and_a_collap
             _same_arrays(build_lbvh(vertices, faces, **kw), other_road)
 
 
-def test_subtree_pass_equals_the_intermediate_tree_on_each_shared_scene(scene):
+@pytest.mark.parametrize("split_budget", [0.0, 0.3])
+def test_subtree_pass_equals_the_intermediate_tree_on_each_shared_scene(scene, split_budget):
+    """With pre-splits, pieces of one triangle merged within a leaf shift the references of every subtree to
+    its right."""
     name, mesh = scene
-    other_road = trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0)
-    _same_arrays(build_lbvh(mesh.vertices, mesh.faces), other_road)
+    other_road = trbvh.build(mesh.vertices, mesh.faces, builder="trbvh", rounds=0, split_budget=split_budget)
+    _same_arrays(build_lbvh(mesh.vertices, mesh.faces, split_budget=split_budget), other_road)
 
 
 @pytest.mark.parametrize("n,grid", [(2, 0), (3, 0), (5000, 0), (20_000, 0), (20_000, 6)])

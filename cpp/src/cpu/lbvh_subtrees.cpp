@@ -1,6 +1,11 @@
 #include "cpu/lbvh_subtrees.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "cpu/leaf_collapse.hpp"
@@ -67,9 +72,10 @@ std::int32_t radix_split(const std::uint64_t* keys, std::int32_t first, std::int
 /// (binary_tree.hpp) beside it.
 struct Subtree {
     std::int32_t first, last, root_id;
+    std::int32_t top_before;  ///< top nodes before it in pre-order
     Fit fit;
     std::int32_t kept;  ///< references it holds after repeats are merged
-    std::int32_t node_offset = -1, prim_offset = 0;  ///< where it lands in the final BVH; -1: under a collapsed node
+    std::int32_t node_offset = -1;  ///< where its root lands in the final BVH
 };
 
 /// A node over at least kSubtreeLeaves leaves. A child is a top node (its index, >= 0) or a subtree (~index).
@@ -107,7 +113,8 @@ TopPart split_top(const std::uint64_t* keys, std::int32_t m) {
         std::int32_t ref;
         if (p.last - p.first + 1 < kSubtreeLeaves) {
             ref = ~static_cast<std::int32_t>(part.subtrees.size());
-            part.subtrees.push_back({p.first, p.last, p.first == p.last ? m - 1 + p.first : p.id, {}, 0});
+            part.subtrees.push_back({p.first, p.last, p.first == p.last ? m - 1 + p.first : p.id,
+                                      static_cast<std::int32_t>(part.top.size()), {}, 0});
         } else {
             ref = static_cast<std::int32_t>(part.top.size());
             part.top.push_back({p.first, p.last, p.id, {0, 0}, {}});
@@ -119,22 +126,6 @@ TopPart split_top(const std::uint64_t* keys, std::int32_t m) {
     }
     return part;
 }
-
-/// A staged node's links within its subtree, each below 2·kSubtreeLeaves: its right child's index and its first
-/// reference, both relative to the subtree's, and its references' count (at least 1 for a leaf, 0 for an internal
-/// node, whose left child follows it in pre-order and needs no index).
-struct StagedLinks {
-    std::uint16_t right, start, count;
-};
-static_assert(2 * kSubtreeLeaves <= 65536, "staged links fit 16 bits");
-
-/// The final nodes before they move to their place: a subtree over [first, last] emits its nodes from
-/// 2·first on (it has at most 2·(last-first)+1), and its references from `first` on in the slot array.
-struct Staged {
-    NoInitVector<Aabb> box;
-    NoInitVector<StagedLinks> links;
-    NoInitVector<std::int32_t> slots;  ///< triangle ids, leaves' ranges left to right within each subtree
-};
 
 /// One thread's nodes of the subtree it works on, by leaf positions within it: leaf k at k, and the internal
 /// node that splits after leaf k (every internal node splits after exactly one leaf) at kSubtreeLeaves + k, so
@@ -193,26 +184,53 @@ std::int32_t build_cartesian(const std::uint64_t* keys, std::int32_t first, std:
     return done;
 }
 
-/// Builds subtree `t` from its keys and fits it (Eq. 2), then emits it in pre-order with its leaves'
-/// references sorted and repeats merged, as leaf_collapse does.
-void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* sorted_refs, const References& refs,
-                   const SahParams& sah, Staged& staged, Workspace& ws) {
+/// Where each subtree's nodes begin in the final BVH, handed from one subtree to the next left to right: slot i
+/// gets the final nodes of subtrees 0..i (-1 until then). Top nodes before subtree i in pre-order come first, as
+/// long as no top node collapses into a leaf; lbvh_subtrees checks that at the end.
+class NodeOffsets {
+public:
+    explicit NodeOffsets(std::size_t n) : done_(new std::atomic<std::int32_t>[n]) {
+        for (std::size_t i = 0; i < n; ++i) done_[i].store(-1, std::memory_order_relaxed);
+    }
+    /// The final nodes of subtrees 0..i-1, once their fits are known; then publishes subtree i's with its size.
+    std::int32_t take(std::size_t i, std::int32_t size) {
+        std::int32_t before = 0;
+        if (i > 0)
+            while ((before = done_[i - 1].load(std::memory_order_acquire)) < 0) std::this_thread::yield();
+        done_[i].store(before + size, std::memory_order_release);
+        return before;
+    }
+
+private:
+    std::unique_ptr<std::atomic<std::int32_t>[]> done_;
+};
+
+/// Builds subtree `i` from its keys and fits it (Eq. 2), then emits it in pre-order into the final BVH, its
+/// leaves' references sorted and repeats merged as leaf_collapse does. Its references go to prim_ids from its
+/// first leaf's position on; prim_start counts from there too, which lbvh_subtrees corrects where repeats were
+/// merged before.
+void build_subtree(std::size_t i, std::vector<Subtree>& subtrees, const std::uint64_t* keys,
+                   const std::int32_t* sorted_refs, const References& refs, const SahParams& sah, Bvh& out,
+                   NodeOffsets& offsets, Workspace& ws) {
+    Subtree& t = subtrees[i];
     const std::int32_t first = t.first, n = t.last - t.first + 1;
+    std::int32_t* prim_ids = out.prim_ids.data();
     for (std::int32_t k = 0; k < n; ++k) {
         if (k + kPrefetchLeaves < n) __builtin_prefetch(&refs.box[sorted_refs[first + k + kPrefetchLeaves]]);
         const std::int32_t r = sorted_refs[first + k];
         ws.fit[k] = fit_leaf(refs.box[r], sah);
-        staged.slots[first + k] = refs.prim[r];
+        prim_ids[first + k] = refs.prim[r];
     }
     const auto no_ids = [](std::int32_t, std::int32_t, std::int32_t, bool) {};  // the final BVH numbers its own
     const std::int32_t root = build_cartesian(keys, first, n, sah, ws, no_ids);
     const Fit* fit = ws.fit.data();
     constexpr std::int32_t kInner = Workspace::kInner;
     t.fit = fit[root];
+    const std::int32_t base = t.top_before + offsets.take(i, t.fit.final_size);
+    t.node_offset = base;
 
     // Pre-order: a left child follows its parent, a right child the left child's subtree; `q` runs over the
     // references left to right, behind the slots it reads from once repeats have been merged.
-    const std::int32_t base = 2 * first;
     std::int32_t q = first;
     Workspace::Frame* stack = ws.stack.data();
     std::int32_t top = 0;
@@ -221,19 +239,23 @@ void build_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_t* so
         const Workspace::Frame f = stack[--top];
         const Fit& node = fit[f.node];
         const std::int32_t at = base + f.index;
-        staged.box[at] = node.box;
-        const auto start = static_cast<std::uint16_t>(q - first);
+        out.box[at] = node.box;
+        out.prim_start[at] = q;
         if (node.final_size == 1) {
-            std::int32_t* ids = staged.slots.data() + first + f.first;
+            std::int32_t* ids = prim_ids + first + f.first;
             const std::int32_t kept = sort_and_merge(ids, f.last - f.first + 1);
-            if (q < first + f.first) std::copy(ids, ids + kept, staged.slots.data() + q);
-            staged.links[at] = {0, start, static_cast<std::uint16_t>(kept)};
+            if (q < first + f.first) std::copy(ids, ids + kept, prim_ids + q);
+            out.left[at] = -1;
+            out.right[at] = -1;
+            out.prim_count[at] = kept;
             q += kept;
             continue;
         }
         const std::int32_t s = f.node - kInner, l = ws.left[s], r = ws.right[s];
         const std::int32_t right_index = f.index + 1 + fit[l].final_size;
-        staged.links[at] = {static_cast<std::uint16_t>(right_index), start, 0};
+        out.left[at] = at + 1;
+        out.right[at] = base + right_index;
+        out.prim_count[at] = 0;
         stack[top++] = {r, s + 1, f.last, right_index};
         stack[top++] = {l, f.first, s, f.index + 1};
     }
@@ -286,15 +308,6 @@ void build_tree_subtree(Subtree& t, const std::uint64_t* keys, const std::int32_
     t.fit = ws.fit[root];
 }
 
-/// The triangle ids under a collapsed top node, sorted with repeats merged.
-std::vector<std::int32_t> collapsed_ids(const TopNode& node, const std::int32_t* sorted_refs, const References& refs) {
-    std::vector<std::int32_t> ids;
-    ids.reserve(static_cast<std::size_t>(node.last - node.first + 1));
-    for (std::int32_t k = node.first; k <= node.last; ++k) ids.push_back(refs.prim[sorted_refs[k]]);
-    ids.resize(static_cast<std::size_t>(sort_and_merge(ids.data(), static_cast<std::int32_t>(ids.size()))));
-    return ids;
-}
-
 }  // namespace
 
 void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
@@ -313,34 +326,37 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
     std::vector<TopNode>& top = part.top;
     std::vector<Subtree>& subtrees = part.subtrees;
 
-    Staged staged;
-    const std::size_t max_nodes = static_cast<std::size_t>(2 * m - 1);
-    staged.box.resize(max_nodes);
-    staged.links.resize(max_nodes);
-    staged.slots.resize(static_cast<std::size_t>(m));
-    const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
+    // Every subtree emits its nodes at their final place, which the fits of the subtrees to its left decide;
+    // the arrays are sized for the largest tree and cut to the final one's size at the end.
+    out.resize_nodes(static_cast<std::size_t>(2 * m - 1));
+    out.prim_ids.resize(static_cast<std::size_t>(m));
+    NodeOffsets offsets(subtrees.size());
+    std::atomic<std::size_t> next{0};  // subtrees are taken left to right, so each one's left neighbour is under way
 #pragma omp parallel num_threads(threads)
     {
         Workspace ws;
-#pragma omp for schedule(dynamic, 1)
-        for (std::int64_t i = 0; i < num_subtrees; ++i)
-            build_subtree(subtrees[i], keys, sorted_refs.data(), refs, sah, staged, ws);
+        for (std::size_t i; (i = next.fetch_add(1, std::memory_order_relaxed)) < subtrees.size();)
+            build_subtree(i, subtrees, keys, sorted_refs.data(), refs, sah, out, offsets, ws);
     }
     timer.lap("subtrees");
 
-    // Fit the top children first, then place it: pre-order indices and reference offsets, left to right.
+    // Fit the top, then place it: pre-order indices and reference offsets, left to right.
     auto fit_of = [&](std::int32_t ref) -> const Fit& { return part.fit_of(ref); };
     for (auto it = top.rbegin(); it != top.rend(); ++it)
         it->fit = fit_parent(fit_of(it->child[0]), fit_of(it->child[1]), sah);
+    if (std::any_of(top.begin(), top.end(), [](const TopNode& node) { return node.fit.final_size == 1; })) {
+        // Eq. 2 collapses a node above the subtrees (a huge pile of like triangles): the subtrees' places
+        // were wrong. Take the other road, the intermediate tree and the leaf collapse, which agree otherwise.
+        BinaryTree tree;
+        lbvh_tree(sorted_codes, sorted_refs, refs, sah, tree, threads, timer);
+        leaf_collapse(tree, refs, out, threads);
+        timer.lap("top");
+        return;
+    }
     const std::int32_t num_final = top.empty() ? subtrees[0].fit.final_size : top[0].fit.final_size;
-    out.resize_nodes(static_cast<std::size_t>(num_final));
-    struct CollapsedTop {
-        std::int32_t prim_offset;
-        std::vector<std::int32_t> ids;
-    };
-    std::vector<CollapsedTop> collapsed;
-    bool moved = false;  // whether some reference lands elsewhere than its slot
     std::int32_t q = 0;
+    bool merged = false;  // whether some subtree merged repeats, so that those to its right move their references
+    std::vector<std::int32_t> prim_offset(subtrees.size());
     struct Place {
         std::int32_t ref, index;
     };
@@ -349,58 +365,39 @@ void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInit
         const Place p = walk.back();
         walk.pop_back();
         if (p.ref < 0) {
-            Subtree& t = subtrees[static_cast<std::size_t>(~p.ref)];
-            t.node_offset = p.index;
-            t.prim_offset = q;
-            moved = moved || q != t.first || t.kept != t.last - t.first + 1;
+            const Subtree& t = subtrees[static_cast<std::size_t>(~p.ref)];
+            if (t.node_offset != p.index) throw std::logic_error("lbvh_subtrees: a subtree emitted out of place");
+            prim_offset[static_cast<std::size_t>(~p.ref)] = q;
+            merged = merged || q != t.first;
             q += t.kept;
             continue;
         }
         const TopNode& node = top[static_cast<std::size_t>(p.ref)];
+        const std::int32_t right_index = p.index + 1 + fit_of(node.child[0]).final_size;
         out.box[p.index] = node.fit.box;
         out.prim_start[p.index] = q;
-        if (node.fit.final_size == 1) {
-            collapsed.push_back({q, collapsed_ids(node, sorted_refs.data(), refs)});
-            out.left[p.index] = -1;
-            out.right[p.index] = -1;
-            out.prim_count[p.index] = static_cast<std::int32_t>(collapsed.back().ids.size());
-            q += out.prim_count[p.index];
-            moved = true;
-            continue;
-        }
-        const std::int32_t right_index = p.index + 1 + fit_of(node.child[0]).final_size;
         out.left[p.index] = p.index + 1;
         out.right[p.index] = right_index;
         out.prim_count[p.index] = 0;
         walk.push_back({node.child[1], right_index});
         walk.push_back({node.child[0], p.index + 1});
     }
+    out.resize_nodes(static_cast<std::size_t>(num_final));
 
-    // Move every placed subtree's nodes (and, where some moved, its references) to their place.
-    if (moved) out.prim_ids.resize(static_cast<std::size_t>(q));
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
-    for (std::int64_t i = 0; i < num_subtrees; ++i) {
-        const Subtree& t = subtrees[i];
-        if (t.node_offset < 0) continue;
-        const std::int32_t from = 2 * t.first;
-        for (std::int32_t j = 0; j < t.fit.final_size; ++j) {
-            const std::int32_t src = from + j, dst = t.node_offset + j;
-            out.box[dst] = staged.box[src];
-            const StagedLinks links = staged.links[src];
-            out.left[dst] = links.count > 0 ? -1 : dst + 1;
-            out.right[dst] = links.count > 0 ? -1 : links.right + t.node_offset;
-            out.prim_start[dst] = links.start + t.prim_offset;
-            out.prim_count[dst] = links.count;
+    // Where repeats were merged (pre-splitting), the references of the subtrees to the right close up.
+    if (merged) {
+        for (std::size_t i = 0; i < subtrees.size(); ++i)
+            std::memmove(out.prim_ids.data() + prim_offset[i], out.prim_ids.data() + subtrees[i].first,
+                         sizeof(std::int32_t) * static_cast<std::size_t>(subtrees[i].kept));
+        const std::int64_t num_subtrees = static_cast<std::int64_t>(subtrees.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+        for (std::int64_t i = 0; i < num_subtrees; ++i) {
+            const Subtree& t = subtrees[static_cast<std::size_t>(i)];
+            const std::int32_t shift = t.first - prim_offset[static_cast<std::size_t>(i)];
+            for (std::int32_t j = t.node_offset; j < t.node_offset + t.fit.final_size; ++j) out.prim_start[j] -= shift;
         }
-        if (moved)
-            std::copy(staged.slots.begin() + t.first, staged.slots.begin() + t.first + t.kept,
-                      out.prim_ids.begin() + t.prim_offset);
     }
-    if (moved)
-        for (const CollapsedTop& c : collapsed)
-            std::copy(c.ids.begin(), c.ids.end(), out.prim_ids.begin() + c.prim_offset);
-    else
-        out.prim_ids = std::move(staged.slots);
+    out.prim_ids.resize(static_cast<std::size_t>(q));
     timer.lap("top");
 }
 

@@ -4,10 +4,10 @@
 // highest bit in which keys first and last differ turns from 0 to 1, the pair of adjacent keys with the
 // shortest common prefix (δ) in its range. The subtrees over fewer than a few thousand leaves are found from
 // the root down by binary searches for that bit; each is then built as the Cartesian tree of its adjacent
-// keys' δ in one pass left to right, fitted on the way (Eq. 2), and emitted in pre-order, by one thread
-// while its nodes are in the cache. The nodes above them are fitted and placed last, and every subtree's
-// nodes are moved to their place in the final BVH. The output is the same, array for array, as
-// build_lbvh_tree followed by leaf_collapse.
+// keys' δ in one pass left to right, fitted on the way (Eq. 2), and emitted in pre-order straight to its place in
+// the final BVH, by one thread while its nodes are in the cache: the subtrees are taken left to right, and each
+// one's place follows from the sizes of those to its left once their fits are known. The nodes above them are
+// fitted and placed last. The output is the same, array for array, as build_lbvh_tree followed by leaf_collapse.
 #pragma once
 
 #include <cstdint>
@@ -22,8 +22,8 @@ namespace trbvh::cpu {
 
 /// Builds the final BVH's node and prim_ids arrays into `out` from the references sorted by their keys:
 /// `sorted_codes` the Morton codes in order, `sorted_refs` the reference at each position. Laps "subtrees"
-/// (finding, building, fitting and emitting the subtrees) and "top" (the nodes above them, and moving every
-/// subtree to its place).
+/// (finding, building, fitting and emitting the subtrees) and "top" (the nodes above them, and closing up the
+/// references where repeats were merged).
 void lbvh_subtrees(const NoInitVector<std::uint64_t>& sorted_codes, const NoInitVector<std::int32_t>& sorted_refs,
                    const References& refs, const SahParams& sah, Bvh& out, int threads, StageTimer& timer);
 
