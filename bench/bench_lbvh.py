@@ -1,7 +1,7 @@
 """LBVH: time per stage and SAH, on the demo scene and the shared scenes, beside Embree's Morton and binned builds
 timed in the same run. The stages: validate, references, Morton codes, sort, then the hierarchy, fit and collapse
-of every subtree below a few thousand leaves in one pass ("subtrees"), and the nodes above them with the move of
-each subtree to its place ("top"); last the copy of the mesh that ray queries will read.
+of every subtree below a few thousand leaves in one pass, each emitted straight to its place ("subtrees"), and the
+nodes above them ("top"); last the copy of the mesh that ray queries will read.
 
 Medians of 5 builds after a warm-up, at 1 and 2 threads; Mtris/s per stage. A build ends with the copy of the mesh
 that the trace copy (the layout ray queries read) is made from on the first ray query: each timed build is followed

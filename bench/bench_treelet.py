@@ -9,6 +9,7 @@ Usage: python bench/bench_treelet.py [--repeats 5] [--threads 2] [--study dragon
 from __future__ import annotations
 
 import argparse
+import statistics
 
 import trbvh
 from common import EMBREE_BINNED_SAH, available_scenes, load, median_stages, table, write_report
@@ -23,33 +24,41 @@ def timed(mesh, repeats: int, threads: int, **kwargs):
     return median_stages(lambda: trbvh.build(mesh.vertices, mesh.faces, threads=threads, **kwargs), repeats)
 
 
-def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict, dict]:
-    rows, sah, total = [], {}, {}
+def stage_table(meshes: dict, repeats: int, threads: int) -> tuple[str, dict]:
+    rows, sah = [], {}
     for name, mesh in meshes.items():
         for builder in ("lbvh", "trbvh"):
             stages, bvh = timed(mesh, repeats, threads, builder=builder)
             sah[name, builder] = bvh.sah_cost()
-            total[name, builder] = stages["total"]
             lbvh_ms = sum(stages.get(s, 0.0) for s in LBVH_STAGES)
             rows.append([name, f"{mesh.num_triangles:,}", builder, f"{bvh.sah_cost():.2f}", f"{lbvh_ms:.1f}",
                          f"{stages.get('optimize', 0.0):.1f}",
                          f"{stages['collapse']:.1f}" if "collapse" in stages else "in LBVH stages",
                          f"{stages['total']:.1f}"])
     header = ["scene", "triangles", "builder", "SAH", "LBVH stages ms", "optimize ms", "collapse ms", "total ms"]
-    return table(header, rows), sah, total
+    return table(header, rows), sah
 
 
-def embree_table(meshes: dict, total: dict, repeats: int, threads: int) -> str:
-    """Our totals beside Embree's Morton and binned builds of the same mesh, timed in this run."""
+def embree_table(meshes: dict, repeats: int, threads: int) -> str:
+    """Our LBVH and TRBVH builds beside Embree's Morton and binned builds of the same mesh, taking turns round by
+    round so that the machine's drifting speed moves all alike; each turn is a warm-up build and a timed one. Times
+    are the medians of the rounds, ratios the medians of the rounds' ratios."""
     rows = []
+    med = statistics.median
     for name, mesh in meshes.items():
-        morton = embree_build_ms(mesh.vertices, mesh.faces, "morton", threads, repeats)
-        binned = embree_build_ms(mesh.vertices, mesh.faces, "binned", threads, repeats)
-        if morton is None or binned is None:
-            return "Embree is not installed (embreex): no reference build times."
-        lbvh, trbvh_ms = total[name, "lbvh"], total[name, "trbvh"]
-        rows.append([name, f"{lbvh:.1f}", f"{morton:.1f}", f"{lbvh / morton:.2f}", f"{trbvh_ms:.1f}", f"{binned:.1f}",
-                     f"{trbvh_ms / binned:.2f}"])
+        times = {"lbvh": [], "morton": [], "trbvh": [], "binned": []}
+        for _ in range(repeats):
+            for builder, quality in (("lbvh", "morton"), ("trbvh", "binned")):
+                ours, _ = timed(mesh, 1, threads, builder=builder)
+                theirs = embree_build_ms(mesh.vertices, mesh.faces, quality, threads, repeats=1)
+                if theirs is None:
+                    return "Embree is not installed (embreex): no reference build times."
+                times[builder].append(ours["total"])
+                times[quality].append(theirs)
+        lbvh_ratio = med(a / b for a, b in zip(times["lbvh"], times["morton"]))
+        trbvh_ratio = med(a / b for a, b in zip(times["trbvh"], times["binned"]))
+        rows.append([name, f"{med(times['lbvh']):.1f}", f"{med(times['morton']):.1f}", f"{lbvh_ratio:.2f}",
+                     f"{med(times['trbvh']):.1f}", f"{med(times['binned']):.1f}", f"{trbvh_ratio:.2f}"])
     return table(["scene", "LBVH ms", "Embree Morton ms", "LBVH / Embree Morton", "TRBVH ms", "Embree binned ms",
                   "TRBVH / Embree binned"], rows)
 
@@ -100,7 +109,7 @@ def main() -> None:
     args = parser.parse_args()
 
     meshes = {name: load(name) for name in ["demo"] + available_scenes()}
-    stages, sah, total = stage_table(meshes, args.repeats, args.threads)
+    stages, sah = stage_table(meshes, args.repeats, args.threads)
     body = (f"Build time per stage at {args.threads} threads, ms, median of {args.repeats} builds after a warm-up "
             "(LBVH stages: references, Morton codes, sort, hierarchy and fit by subtrees, top of the tree; the plain "
             "LBVH collapses its subtrees in those stages too). TRBVH = LBVH + 3 rounds of n = 7 treelets with γ = 7 "
@@ -112,9 +121,10 @@ def main() -> None:
                  f"(ours {sah['dragon', 'trbvh']:.2f}, {100 * (sah['dragon', 'trbvh'] / PAPER_DRAGON['trbvh'] - 1):+.2f}%), "
                  f"SweepSAH {PAPER_DRAGON['sweep']}.")
     body += (f"\n\n### Build time against Embree's builders\n\nEmbree 4 (the library embreex ships) at {args.threads} "
-             "threads, its Morton builder (build quality low) and its binned SAH builder (medium), timed in this run "
-             "(bench/embree_builds.py), median of the same number of builds after a warm-up.\n\n"
-             + embree_table(meshes, total, args.repeats, args.threads))
+             "threads, its Morton builder (build quality low) and its binned SAH builder (medium) (bench/embree_builds.py), "
+             f"taking turns with our builds over {args.repeats} rounds, each turn a warm-up build and a timed one; "
+             "medians of the rounds, ratios the medians of the rounds' ratios.\n\n"
+             + embree_table(meshes, args.repeats, args.threads))
     body += "\n\n### SAH against a sweep SAH builder and Embree's binned builder\n\n" + gap_table(meshes, sah)
     for name in args.study.split(","):
         if name not in meshes:
