@@ -7,7 +7,8 @@ median wall time of build() (everything from receiving the triangles to being re
 the median of closest-hit runs of --rays diffuse bounce rays (trbvh.rays.diffuse_rays, §6's workload), the same rays
 for every β of a scene; --repeats rounds after a warm-up round, the budgets taking turns in each round (in ray
 tracing, on each of 10 slices of the rays). Ratios are to β = 0 in the same round (medians of the rounds' ratios).
-Ray columns appear once Bvh.intersect exists. About 1.5 minutes on 2 cores.
+Ray columns appear once Bvh.intersect exists. A second table gives the same pre-split references under LBVH and
+SweepSAH, and SBVH, on sponza and sibenik. About 2 minutes on 2 cores.
 Usage: python bench/bench_presplit.py [--repeats 5] [--rays 500000] [--threads N] [--demo-triangles 1000000]
 """
 
@@ -24,6 +25,10 @@ from common import available_scenes, load, table, write_report
 
 BUDGETS = (0.0, 0.1, 0.3, 0.5)
 SCENES = ("sponza", "sibenik", "dragon", "demo")
+# The same pre-split references under other builders (§5: the pass can feed any builder), beside SBVH's splits
+# chosen by SAH: whether a scene's gain or loss lies in the references themselves or in the builder.
+BUILDER_SCENES = ("sponza", "sibenik")
+BUILDER_CONFIGS = (("lbvh", 0.0), ("lbvh", 0.3), ("sweep_sah", 0.0), ("sweep_sah", 0.3), ("sbvh", 0.0))
 
 
 def timed_ms(fn) -> float:
@@ -55,6 +60,32 @@ def trace_round(bvhs: dict, rays, threads, chunks: int = 10) -> dict:
         for beta in betas[k % len(betas):] + betas[:k % len(betas)]:
             seconds[beta] += timed_ms(lambda: bvhs[beta].intersect(*part, threads=threads)) / 1e3
     return seconds
+
+
+def builders_table(mesh, name: str, rays, repeats: int, threads) -> list[list[str]]:
+    """BUILDER_CONFIGS on one scene: SAH, steps per ray and ray throughput, each builder's β = 0.3 against its own
+    β = 0 and SBVH against SweepSAH at β = 0, the builds traced taking turns as in trace_round."""
+    bvhs = {(b, beta): trbvh.build(mesh.vertices, mesh.faces, builder=b, split_budget=beta, threads=threads)
+            for b, beta in BUILDER_CONFIGS if b in trbvh.BUILDERS}
+    trace_s = {key: [] for key in bvhs}
+    for round_ in range(repeats + 1):
+        t = trace_round(bvhs, rays, threads)
+        if round_ > 0:
+            for key in bvhs:
+                trace_s[key].append(t[key])
+    steps = {key: float(bvh.intersect(*rays, threads=threads, count_steps=True).steps.mean())
+             for key, bvh in bvhs.items()}
+    rows = []
+    for (b, beta), bvh in bvhs.items():
+        base = ("sweep_sah", 0.0) if b == "sbvh" else (b, 0.0)
+        perf = len(rays[0]) / statistics.median(trace_s[(b, beta)]) / 1e6
+        ratio = statistics.median(x / y for x, y in zip(trace_s[base], trace_s[(b, beta)]))
+        refs = bvh.stats["split_references"]
+        rows.append([name, b, f"{beta:.1f}", f"{refs:,} (+{refs / mesh.num_triangles - 1:.1%})",
+                     f"{bvh.sah_cost():.2f}", "{:.2f} + {:.2f}".format(*sah_parts(bvh)),
+                     f"{steps[(b, beta)]:.1f} ({steps[(b, beta)] / steps[base]:.2f}x)", f"{perf:.2f} ({ratio:.2f}x)",
+                     f"{base[0]} β={base[1]:.1f}"])
+    return rows
 
 
 def measure_scene(mesh, builder: str, rays, repeats: int, threads) -> list[dict]:
@@ -105,7 +136,7 @@ def main() -> None:
     wanted = args.scenes.split(",")
     scenes = [s for s in wanted if s == "demo" or s in available_scenes()]
 
-    rows, summary = [], {}
+    rows, summary, builder_rows = [], {}, []
     for name in scenes:
         mesh = trbvh.demo_scene(args.demo_triangles) if name == "demo" else load(name)
         m = mesh.num_triangles
@@ -126,6 +157,8 @@ def main() -> None:
             rows.append(row)
             steps_ratio = r["steps"] / base["steps"] if base["steps"] is not None else None
             summary[(name, r["beta"])] = (r["build_ratio"], r["perf_ratio"], steps_ratio)
+        if trace and name in BUILDER_SCENES:
+            builder_rows += builders_table(mesh, name, rays, args.repeats, args.threads)
 
     header = ["scene", "β", "references before collapse", "references after collapse", "SAH",
               "SAH internal + leaves"]
@@ -142,8 +175,8 @@ def main() -> None:
             steps = f", steps/ray {steps_ratio:.2f}x" if steps_ratio is not None else ""
             gain = f"ray throughput {perf_ratio - 1:+.1%} (target >= +10%{steps}), " if perf_ratio is not None else ""
             targets.append(f"- {name}, β = 0.3: {gain}build time {build_ratio:.2f}x (target <= 1.3x)")
-    body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} rounds after a warm-up round, budgets taking turns"
-            + " (in ray tracing on each of 10 slices of the rays)"
+    body = (f"Builder {builder}, {threads} threads; medians of {args.repeats} rounds after a warm-up round, budgets "
+            "taking turns (in ray tracing on each of 10 slices of the rays)"
             + ", ratios to β = 0 the medians of the ratios within a round"
             + (f"; {args.rays:,} diffuse rays per scene" if trace else "; no ray queries in this build")
             + f"; demo scene of {args.demo_triangles:,} triangles. Steps per ray (where the ray queries count them) are "
@@ -155,7 +188,11 @@ def main() -> None:
             "boxes, so the SAH can rise where rays still get faster (as in the paper's Table 4 for CONFERENCE and "
             "SANMIGUEL).\n\n" + table(header, rows)
             + ("\n\nTargets (paper Table 4: about +14% on average at 30% splits):\n" + "\n".join(targets)
-               if targets else ""))
+               if targets else "")
+            + ("\n\nThe same references under other builders, and SBVH (its splits chosen by SAH, sbvh_alpha 1e-5), "
+               "traced taking turns (steps and Mrays/s against the row named in the last column):\n\n"
+               + table(["scene", "builder", "β", "references", "SAH", "SAH internal + leaves", "steps/ray (vs base)",
+                        "Mrays/s (vs base)", "base"], builder_rows) if builder_rows else ""))
     write_report("presplit", "Triangle pre-splitting (§5, Table 4)", body)
 
 

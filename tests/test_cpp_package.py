@@ -119,7 +119,7 @@ def test_example_rejects_a_bad_index_and_skips_it_on_request(example_output):
     ("rounds", "rounds must be >= 0, got -1"),
     ("ci", "ci must be a positive finite number"),
     ("threads", "threads must be >= 1 (or 0 for all), got -2"),
-    ("split_budget", "split_budget: builder 'sweep_sah' takes no pre-split references"),
+    ("split_budget", "split_budget: builder 'sbvh' takes no pre-split references"),
     ("builder value", "builder: not one of the Builder values, got 9"),
     ("invalid value", "invalid: not one of the InvalidTriangles values, got 7"),
     ("builder name", "builder: unknown builder 'octree'"),

@@ -1,5 +1,5 @@
 """Triangle pre-splitting (paper §5): the budget ⌊β·m⌋, the pieces' boxes, the split planes, and the BVH built on
-the pieces by the builders that take them (lbvh, trbvh)."""
+the pieces by the builders that take them (lbvh, trbvh, sweep_sah)."""
 
 import shutil
 import subprocess
@@ -14,7 +14,7 @@ from conftest import load_scene, random_mesh
 from rays import EmbreeReference, assert_agrees_with_embree, box_rays, diffuse_rays
 
 presplit_references = trbvh._core.presplit_references
-BUILDERS_WITH_PRESPLIT = [b for b in ("lbvh", "trbvh") if b in trbvh.BUILDERS]
+BUILDERS_WITH_PRESPLIT = [b for b in ("lbvh", "trbvh", "sweep_sah") if b in trbvh.BUILDERS]
 
 
 def scene_arrays(name):
@@ -284,8 +284,8 @@ def test_negative_or_non_finite_budget_raises_value_error(beta):
         presplit_references(v, f, beta)
 
 
-@pytest.mark.parametrize("builder", [b for b in ("sweep_sah", "sbvh") if b in trbvh.BUILDERS])
-def test_split_budget_with_a_builder_that_takes_no_pre_split_raises_value_error(builder):
+def test_split_budget_with_sbvh_which_splits_by_itself_raises_value_error():
+    builder = "sbvh"
     v, f = random_mesh(10)
     with pytest.raises(ValueError, match="split_budget"):
         trbvh.build(v, f, builder=builder, split_budget=0.3)

@@ -32,7 +32,7 @@ void BuildConfig::validate() const {
             "split_budget must be a finite number >= 0, got " + std::to_string(split_budget));
     require(split_budget == 0 || builder_presplits(builder),
             std::string("split_budget: builder '") + builder_name(builder) +
-                "' takes no pre-split references (lbvh and trbvh do), so split_budget must be 0, got " +
+                "' takes no pre-split references (lbvh, trbvh and sweep_sah do), so split_budget must be 0, got " +
                 std::to_string(split_budget));
     require(std::isfinite(sbvh_alpha) && sbvh_alpha >= 0 && sbvh_alpha <= 1,
             "sbvh_alpha must be in [0, 1], got " + std::to_string(sbvh_alpha));
@@ -69,7 +69,7 @@ bool builder_presplits(Builder b) {
     switch (b) {
         case Builder::Lbvh: return true;
         case Builder::Trbvh: return true;
-        case Builder::SweepSah: return false;
+        case Builder::SweepSah: return true;
         case Builder::Sbvh: return false;
     }
     return false;

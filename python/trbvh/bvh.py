@@ -121,8 +121,9 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     lbvh; the same arrays as on the CPU, bit for bit; vertices/faces may then be CuPy/PyTorch/DLPack device arrays,
     read in place, and the Bvh stays in device memory until to_numpy()).
     treelet_size, rounds, gamma, gamma_growth: treelet optimization (paper §4; n = 7, 3 rounds, γ = 7 doubled).
-    split_budget: β of §5, at most floor(β·F) extra references, for builders lbvh and trbvh (their splits follow the
-    LBVH's spatial-median planes); other builders raise ValueError when it is > 0. threads: CPU threads, None for all.
+    split_budget: β of §5, at most floor(β·F) extra references (their splits follow the LBVH's spatial-median
+    planes), for builders lbvh, trbvh and sweep_sah; sbvh, which splits by itself, raises ValueError when it is > 0.
+    threads: CPU threads, None for all.
     ci, ct: SAH constants of Eq. 1 and 2.
     sbvh_alpha: builder sbvh tries spatial splits where the object split's children overlap by more than
     sbvh_alpha·A(root) (Stich et al. 2009; 1e-5 as in the paper; 1 turns them off).

@@ -78,7 +78,7 @@ int main() {
     expect("threads", [&] { build_with(triangle(), [](trbvh::BuildConfig& c) { c.threads = -2; }); });
     expect("split_budget", [&] {
         build_with(triangle(), [](trbvh::BuildConfig& c) {
-            c.builder = trbvh::Builder::SweepSah;
+            c.builder = trbvh::Builder::Sbvh;
             c.split_budget = 0.5f;
         });
     });

@@ -47,9 +47,10 @@ const char* builder_name(Builder b);
 /// "raise" or "skip"; throws std::invalid_argument on any other name.
 InvalidTriangles parse_invalid_triangles(const std::string& name);
 
-/// Whether a builder takes pre-split references (§5, split_budget > 0): those that start from the LBVH,
-/// whose spatial-median planes the pre-split cuts at (§5.2). SweepSAH, the unsplit baseline, partitions
-/// by SAH instead, and SBVH splits references itself (sbvh_alpha); for them split_budget must stay 0.
+/// Whether a builder takes pre-split references (§5, split_budget > 0). The pre-split is a pass of its own,
+/// which §5 notes any builder can follow: the LBVH-based builders, whose spatial-median planes it cuts at
+/// (§5.2), and SweepSAH, which shows how far the same references go under a full top-down SAH sweep. SBVH
+/// splits references itself (sbvh_alpha), so for it split_budget must stay 0.
 bool builder_presplits(Builder b);
 
 }  // namespace trbvh
