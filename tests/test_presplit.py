@@ -285,11 +285,10 @@ def test_negative_or_non_finite_budget_raises_value_error(beta):
 
 
 def test_split_budget_with_sbvh_which_splits_by_itself_raises_value_error():
-    builder = "sbvh"
     v, f = random_mesh(10)
     with pytest.raises(ValueError, match="split_budget"):
-        trbvh.build(v, f, builder=builder, split_budget=0.3)
-    trbvh.build(v, f, builder=builder, split_budget=0.0)
+        trbvh.build(v, f, builder="sbvh", split_budget=0.3)
+    trbvh.build(v, f, builder="sbvh", split_budget=0.0)
 
 
 def test_budget_beyond_the_reference_limit_raises_value_error():
