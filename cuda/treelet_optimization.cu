@@ -18,6 +18,9 @@ namespace {
 // a block's warps end at very different heights of the tree.
 constexpr int kTreeletBlock = 64;
 constexpr int kWarpsPerBlock = kTreeletBlock / kWarpWidth;
+// 18 blocks of 64 threads per SM (36 warps): the register budget of 56 a thread, which the kernel for up to 7
+// leaves meets without spilling; the one for 8 leaves would spill, so it keeps the compiler's choice.
+constexpr int treelet_min_blocks(int n) { return n == 8 ? 1 : 18; }
 static_assert(sizeof(SubsetSchedule) % 4 == 0 && alignof(SubsetSchedule) <= 4, "copied as 32-bit words");
 
 TreeArrays tree_arrays(const TreeView& t) {
@@ -72,6 +75,7 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
     while (__any_sync(kFullMask, p >= 0)) {
         bool root = false;
         std::int32_t up = -1;
+        TreeletRoot held{};
         if (p >= 0) {
             // Read before the arrival: no treelet below p changes p's children, area, N or parent (only
             // one rooted above p, processed after p, can), so these reads need not wait for the counter.
@@ -79,7 +83,8 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
             const float area = t.area[p];
             up = t.parent[p];
             if (starting || second_arrival(arrivals, p)) {
-                t.cost[p] = subtree_cost(sah, area, count, t.cost[l], t.cost[r]);
+                held = {p, l, r, subtree_cost(sah, area, count, t.cost[l], t.cost[r])};
+                t.cost[p] = held.cost;
                 root = true;
             } else {
                 p = -1;
@@ -89,19 +94,23 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
         // Switch from per-thread traversal to per-warp optimization (§4.6).
         std::uint32_t roots = __ballot_sync(kFullMask, root);
         // Every lane reads and rewrites the treelets, but only the lane that arrived second at a root acquired
-        // its subtree, and only the lane walking on releases the rewrite at the next parent: device-scope
-        // fences in all lanes make both orderings hold for the whole warp.
+        // its subtree, and only the lane walking on releases the rewrite at the next parent: acquire-release
+        // fences at device scope in all lanes make both orderings hold for the whole warp.
         const bool restructures = roots != 0;
-        if (restructures) __threadfence();
+        if (restructures) ::cuda::atomic_thread_fence(::cuda::memory_order_acq_rel, ::cuda::thread_scope_device);
         warp.sync();
         while (roots != 0) {
             const int src = lowest_lane(roots);
             roots &= roots - 1u;
-            const std::int32_t treelet_root = __shfl_sync(kFullMask, p, src);
+            // The root as its lane holds it: the treelet's first reads need not wait for memory.
+            const TreeletRoot treelet_root{__shfl_sync(kFullMask, held.node, src),
+                                           __shfl_sync(kFullMask, held.left, src),
+                                           __shfl_sync(kFullMask, held.right, src),
+                                           __shfl_sync(kFullMask, held.cost, src)};
             restructure_treelet(warp, t, treelet_root, N, schedule, sah, sc);
             warp.sync();
         }
-        if (restructures) __threadfence();
+        if (restructures) ::cuda::atomic_thread_fence(::cuda::memory_order_acq_rel, ::cuda::thread_scope_device);
         if (p >= 0) p = up;  // a treelet keeps its root's parent link
     }
 }
@@ -121,8 +130,8 @@ void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_c
             return;
         }
     }
-    treelet_round<N, 1><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah, schedule,
-                                                                        arrivals);
+    treelet_round<N, treelet_min_blocks(N)><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah,
+                                                                                           schedule, arrivals);
     check_launch("treelet_round");
 }
 

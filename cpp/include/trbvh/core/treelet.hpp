@@ -44,20 +44,26 @@ TRBVH_HD bool restructure_treelet(const TreeArrays& tree, std::int32_t root, int
     return true;
 }
 
-/// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32).
+/// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32). `root` holds the
+/// root's current children and C(root), as read_treelet_root() reads them.
 template <class Warp>
-TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
+TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
                                   const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
-    const float root_cost = tree.cost[root];  // read first, so that its wait overlaps the formation's
     typename Warp::template Lanes<std::int32_t> leaf, internal;
     typename Warp::template Lanes<Aabb> box;
     typename Warp::template Lanes<float> cost;
     typename Warp::template Lanes<std::int32_t> count;
     form_treelet(w, tree, root, n, leaf, internal, box, cost, count);
     const float c_opt = optimize_treelet_dp(w, box, cost, count, n, schedule, sah, sc);
-    if (!(c_opt < root_cost)) return false;
+    if (!(c_opt < root.cost)) return false;
     reconstruct_treelet(w, tree, leaf, internal, box, sc, n);
     return true;
+}
+
+template <class Warp>
+TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
+                                  const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+    return restructure_treelet(w, tree, read_treelet_root(tree, root), n, schedule, sah, sc);
 }
 
 }  // namespace trbvh

@@ -86,11 +86,23 @@ TRBVH_HD TreeletLeafRead read_treelet_leaf(const TreeArrays& tree, std::int32_t 
             tree.box[node], tree.cost[node], tree.count[node]};
 }
 
+/// What a treelet's formation and restructuring need of its root, which the GPU's bottom-up walk already
+/// holds in registers when it hands the root to its warp (§4.6): its id, its children and C(root).
+struct TreeletRoot {
+    std::int32_t node, left, right;
+    float cost;
+};
+
+TRBVH_HD TreeletRoot read_treelet_root(const TreeArrays& tree, std::int32_t node) {
+    return {node, tree.left[node], tree.right[node], tree.cost[node]};
+}
+
 /// The same formation on a warp, one node per lane (§4.5): lane i holds leaf i, lane j internal node j;
-/// the leaf to expand is found by a max-reduction and a ballot for the lowest lane holding the maximum.
-/// Lanes below n end with their leaf's box, C and N in `box`, `cost` and `count`.
+/// the leaf to expand is found by a max-reduction over the lanes that can hold leaves and a ballot for the
+/// lowest lane holding the maximum. Lanes below n end with their leaf's box, C and N in `box`, `cost` and
+/// `count`.
 template <class Warp>
-TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
+TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
                            typename Warp::template Lanes<std::int32_t>& leaf,
                            typename Warp::template Lanes<std::int32_t>& internal,
                            typename Warp::template Lanes<Aabb>& box, typename Warp::template Lanes<float>& cost,
@@ -107,16 +119,17 @@ TRBVH_HD void form_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, i
         cost[lane] = r.cost;
         count[lane] = r.count;
     };
-    const std::int32_t root_left = tree.left[root], root_right = tree.right[root];
     w.for_each_lane([&](int lane) {
-        internal[lane] = lane == 0 ? root : -1;
+        internal[lane] = lane == 0 ? root.node : -1;
         leaf[lane] = -1;
         key[lane] = -1.0f;
-        if (lane < 2) hold(lane, lane == 0 ? root_left : root_right);
+        if (lane < 2) hold(lane, lane == 0 ? root.left : root.right);
     });
     typename Warp::template Lanes<bool> is_best;
     for (int leaves = 2; leaves < n; ++leaves) {
-        const typename Warp::template Lanes<float> best_key = w.reduce_max(key, Warp::kWidth);
+        // Lanes from `leaves` up hold key −1, which no key of a lane in use is below, and leaves < n ≤
+        // kMaxTreeletLeaves: the maximum over the first kMaxTreeletLeaves lanes is the maximum over all.
+        const typename Warp::template Lanes<float> best_key = w.reduce_max(key, kMaxTreeletLeaves);
         w.for_each_lane([&](int lane) { is_best[lane] = lane < leaves && key[lane] == best_key[lane]; });
         // No lane holds the maximum only when a key is NaN: lane 0 is then expanded.
         const std::uint32_t votes = w.ballot(is_best);
