@@ -31,7 +31,8 @@ TABLE3 = [("SweepSAH", dict(builder="sweep_sah"), "cpu"), ("TRBVH", dict(builder
           ("LBVH", dict(builder="lbvh"), "cuda")]
 TABLE4 = [("SBVH", dict(builder="sbvh"), "cpu"), ("TRBVH (no splits)", dict(builder="trbvh"), "cuda"),
           ("TRBVH (10% splits)", dict(builder="trbvh", split_budget=0.1), "cuda"),
-          ("TRBVH (30% splits)", dict(builder="trbvh", split_budget=0.3), "cuda")]
+          ("TRBVH (30% splits)", dict(builder="trbvh", split_budget=0.3), "cuda"),
+          ("TRBVH (50% splits)", dict(builder="trbvh", split_budget=0.5), "cuda")]
 
 
 def morton_order(points: np.ndarray) -> np.ndarray:

@@ -84,7 +84,7 @@ wait $rest
 echo "=== tests_rest: rc=$? after ${SECONDS}s" | tee -a "$LOG"
 tail -5 "$OUT/tests_rest.log" | tee -a "$LOG"
 if ((BUDGET >= 450)); then
-    step 120 bench_cli trbvh bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
+    step 120 bench_cli python3 -m trbvh.cli bench --device cuda --no-embree --rays 200000 --repeats 3 --out "$OUT" \
         .scenes/sibenik.obj .scenes/dragon.ply.gz
 fi
 echo "=== finished at ${SECONDS}s" | tee -a "$LOG"
