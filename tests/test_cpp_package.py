@@ -118,7 +118,8 @@ def test_example_rejects_a_bad_index_and_skips_it_on_request(example_output):
     ("gamma", "gamma must be >= treelet_size"),
     ("rounds", "rounds must be >= 0, got -1"),
     ("ci", "ci must be a positive finite number"),
-    ("threads", "threads must be >= 1 (or 0 for all), got -2"),
+    ("threads", "threads must be between 1 and 1024 (or 0 for all), got -2"),
+    ("threads above kMaxThreads", "threads must be between 1 and 1024 (or 0 for all), got 1025"),
     ("split_budget", "split_budget: builder 'sbvh' takes no pre-split references"),
     ("builder value", "builder: not one of the Builder values, got 9"),
     ("invalid value", "invalid: not one of the InvalidTriangles values, got 7"),
@@ -128,7 +129,8 @@ def test_example_rejects_a_bad_index_and_skips_it_on_request(example_output):
     ("null directions", "rays.directions: null pointer for 1 rays"),
     ("null hits", "hits.v: null pointer for 1 rays"),
     ("null occluded output", "out: null pointer for 1 rays"),
-    ("trace threads", "threads must be >= 1 (or 0 for all), got -1"),
+    ("trace threads", "threads must be between 1 and 1024 (or 0 for all), got -1"),
+    ("trace threads above kMaxThreads", "threads must be between 1 and 1024 (or 0 for all), got 1025"),
 ])
 def test_cpp_api_throws_invalid_argument_naming_the_bad_input(bad_input_answers, case, message):
     assert bad_input_answers[case].startswith(message), bad_input_answers[case]

@@ -1,5 +1,9 @@
 """Bad input gives a clear exception naming the array and the problem; convertible input is converted."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -108,9 +112,28 @@ def test_ragged_input_raises_type_error():
     ({"device": "tpu"}, ValueError, "device"),
     ({"threads": 0}, ValueError, "threads"),
     ({"threads": 1.5}, TypeError, "threads"),
+    ({"threads": 10**6}, ValueError, "threads: must be at most 1024"),  # OpenMP would try to start them all
+    ({"treelet_size": 7.5}, TypeError, "treelet_size: expected an int"),
+    ({"treelet_size": True}, TypeError, "treelet_size: expected an int"),
+    ({"rounds": "3"}, TypeError, "rounds: expected an int"),
+    ({"gamma_growth": 2**40}, ValueError, "gamma_growth: 1099511627776 is out of range"),
+    ({"split_budget": "0.3"}, TypeError, "split_budget: expected a number"),
+    ({"ci": None}, TypeError, "ci: expected a number"),
     ({"ci": -1.0}, ValueError, "ci"),
     ({"ct": float("nan")}, ValueError, "ct"),
 ])
 def test_bad_parameters_are_refused(kw, err, msg):
     with pytest.raises(err, match=msg):
         trbvh.build(TRI_V, TRI_F, **kw)
+
+
+def test_omp_num_threads_beyond_the_limit_is_held_to_it():
+    """threads=None takes OpenMP's count, which OMP_NUM_THREADS sets: a huge one runs MAX_THREADS, not a crash."""
+    script = ("import numpy as np, trbvh; v = np.random.default_rng(0).random((300, 3)).astype(np.float32); "
+              "f = np.random.default_rng(1).integers(0, 300, (200, 3)).astype(np.int32); "
+              "b = trbvh.build(v, f, split_budget=0.3); h = b.intersect(np.zeros((8, 3), np.float32), "
+              "np.ones((8, 3), np.float32)); print(b.stats['triangles'], int(h.hit.sum()))")
+    env = dict(os.environ, OMP_NUM_THREADS="100000")
+    r = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split()[0] == "200"

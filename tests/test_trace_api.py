@@ -281,6 +281,8 @@ def test_bad_intervals_and_thread_counts_raise(soup):
         bvh.intersect(o, d, threads=0)
     with pytest.raises(TypeError, match="threads"):
         bvh.occluded(o, d, threads=1.5)
+    with pytest.raises(ValueError, match=f"threads: must be at most {trbvh._core.MAX_THREADS}"):
+        bvh.intersect(o, d, threads=10**6)  # OpenMP would try to start them all
 
 
 @pytest.mark.skipif(shutil.which("nvcc") is None, reason="nvcc not found")

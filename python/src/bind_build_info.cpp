@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "trbvh/config.hpp"
 
 #ifdef TRBVH_HAS_CUDA
 #include "device_query.hpp"
@@ -15,6 +16,7 @@ namespace py = pybind11;
 namespace trbvh::python {
 
 void bind_build_info(py::module_& m) {
+    m.attr("MAX_THREADS") = kMaxThreads;
     m.def("build_info", []() {
         py::dict d;
         d["version"] = TRBVH_VERSION;

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _core
+
 _INDEX_DTYPES = (np.dtype(np.int32), np.dtype(np.uint32))
 
 
@@ -63,11 +65,31 @@ def faces(a, num_vertices: int, skip_invalid: bool = False) -> np.ndarray:
 
 
 def threads(t) -> int:
-    """None (all cores) or a positive int; 0 is passed for None."""
+    """None (all cores) or an int from 1 to _core.MAX_THREADS; 0 is passed for None."""
     if t is None:
         return 0
     if isinstance(t, bool) or not isinstance(t, (int, np.integer)):
         raise TypeError(f"threads: expected None or an int, got {type(t).__name__}")
     if t < 1:
         raise ValueError(f"threads: must be >= 1, got {t}")
+    if t > _core.MAX_THREADS:
+        raise ValueError(f"threads: must be at most {_core.MAX_THREADS}, got {t}")
     return int(t)
+
+
+def integer(name: str, x) -> int:
+    """A build parameter that must be an int (numpy integers too, not bool) within int32; its range is the C++
+    config's to check."""
+    if isinstance(x, bool) or not isinstance(x, (int, np.integer)):
+        raise TypeError(f"{name}: expected an int, got {type(x).__name__}")
+    if not -(2**31) <= x < 2**31:
+        raise ValueError(f"{name}: {x} is out of range")
+    return int(x)
+
+
+def real(name: str, x) -> float:
+    """A build parameter that must be a real number (int or float, numpy's too, not bool or str); its range is
+    the C++ config's to check."""
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name}: expected a number, got {type(x).__name__}")
+    return float(x)

@@ -123,7 +123,8 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
     treelet_size, rounds, gamma, gamma_growth: treelet optimization (paper §4; n = 7, 3 rounds, γ = 7 doubled).
     split_budget: β of §5, at most floor(β·F) extra references (their splits follow the LBVH's spatial-median
     planes), for builders lbvh, trbvh and sweep_sah; sbvh, which splits by itself, raises ValueError when it is > 0.
-    threads: CPU threads, None for all.
+    threads: CPU threads, at most trbvh._core.MAX_THREADS (1024); None for all, OpenMP's count (OMP_NUM_THREADS),
+    held to that limit.
     ci, ct: SAH constants of Eq. 1 and 2.
     sbvh_alpha: builder sbvh tries spatial splits where the object split's children overlap by more than
     sbvh_alpha·A(root) (Stich et al. 2009; 1e-5 as in the paper; 1 turns them off).
@@ -150,6 +151,11 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
         raise ValueError(f"device: unknown device {device!r} (available: {', '.join(map(repr, DEVICES))})")
     if invalid not in INVALID_POLICIES:
         raise ValueError(f"invalid: unknown policy {invalid!r} (available: {', '.join(map(repr, INVALID_POLICIES))})")
+    treelet_size, rounds, gamma, gamma_growth = (_validate.integer(name, x) for name, x in (
+        ("treelet_size", treelet_size), ("rounds", rounds), ("gamma", gamma), ("gamma_growth", gamma_growth)))
+    split_budget, sbvh_alpha, ci, ct = (_validate.real(name, x) for name, x in (
+        ("split_budget", split_budget), ("sbvh_alpha", sbvh_alpha), ("ci", ci), ("ct", ct)))
+    nthreads = _validate.threads(threads)  # checked on either device; the CUDA build runs no CPU threads
     if device == "cuda":
         if invalid == "skip":
             raise ValueError("invalid: 'skip' is not supported with device='cuda' yet; use device='cpu', or clean "
@@ -159,7 +165,6 @@ def build(vertices, faces, *, builder: str = "trbvh", device: str = "cpu", treel
         return Bvh(native, v, f)
     v = _validate.vertices(vertices)
     f = _validate.faces(faces, v.shape[0], skip_invalid=invalid == "skip")
-    native = _core.build(v, f, builder, int(treelet_size), int(rounds), int(gamma), int(gamma_growth),
-                         float(split_budget), float(sbvh_alpha), float(ci), float(ct), _validate.threads(threads),
-                         invalid)
+    native = _core.build(v, f, builder, treelet_size, rounds, gamma, gamma_growth, split_budget, sbvh_alpha, ci, ct,
+                         nthreads, invalid)
     return Bvh(native, v, f)

@@ -76,6 +76,9 @@ int main() {
     expect("rounds", [&] { build_with(triangle(), [](trbvh::BuildConfig& c) { c.rounds = -1; }); });
     expect("ci", [&] { build_with(triangle(), [](trbvh::BuildConfig& c) { c.sah.ci = NAN; }); });
     expect("threads", [&] { build_with(triangle(), [](trbvh::BuildConfig& c) { c.threads = -2; }); });
+    expect("threads above kMaxThreads", [&] {
+        build_with(triangle(), [](trbvh::BuildConfig& c) { c.threads = trbvh::kMaxThreads + 1; });
+    });
     expect("split_budget", [&] {
         build_with(triangle(), [](trbvh::BuildConfig& c) {
             c.builder = trbvh::Builder::Sbvh;
@@ -125,6 +128,7 @@ int main() {
     });
     expect("null occluded output", [&] { trbvh::occluded(bvh, rays(), nullptr, 0); });
     expect("trace threads", [&] { trbvh::intersect(bvh, rays(), hits(), -1); });
+    expect("trace threads above kMaxThreads", [&] { trbvh::occluded(bvh, rays(), &blocked, trbvh::kMaxThreads + 1); });
     expect("empty batch with null arrays", [&] { trbvh::intersect(bvh, trbvh::RaysView{}, trbvh::HitsView{}, 0); });
     expect("valid ray", [&] {
         trbvh::intersect(bvh, rays(), hits(), 0);

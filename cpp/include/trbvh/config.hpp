@@ -21,6 +21,10 @@ enum class InvalidTriangles {
     Skip,   ///< build over the valid triangles only (trbvh/valid_triangles.hpp); prim ids stay the input's
 };
 
+/// The most CPU threads a build or a ray query runs on. More is refused: OpenMP would try to start them all,
+/// and the process can die of it.
+constexpr int kMaxThreads = 1024;
+
 /// Everything a build() takes besides the mesh; the defaults are the paper's (§6).
 struct BuildConfig {
     Builder builder = Builder::Trbvh;  ///< the paper's method, the default of Python's trbvh.build() too
@@ -33,7 +37,7 @@ struct BuildConfig {
     float split_budget = 0;   ///< β of §5: at most floor(β·m) extra references
     float sbvh_alpha = 1e-5f; ///< SBVH's overlap threshold α
     float sbvh_reference_limit = 2; ///< SBVH: at most this many references per triangle, on average
-    int threads = 0;          ///< CPU threads; 0 = all available
+    int threads = 0;          ///< CPU threads, at most kMaxThreads; 0 = all available
 
     /// Throws std::invalid_argument on a parameter out of range.
     void validate() const;

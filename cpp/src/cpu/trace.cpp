@@ -38,7 +38,9 @@ void require_array(const void* p, std::size_t count, const char* name) {
 }
 
 void require_threads(int threads) {
-    if (threads < 0) throw std::invalid_argument("threads must be >= 1 (or 0 for all), got " + std::to_string(threads));
+    if (threads < 0 || threads > kMaxThreads)
+        throw std::invalid_argument("threads must be between 1 and " + std::to_string(kMaxThreads) +
+                                    " (or 0 for all), got " + std::to_string(threads));
 }
 
 void require_rays(const RaysView& rays) {
