@@ -44,6 +44,13 @@ def test_load_mesh_of_missing_file_raises():
         trbvh.load_mesh(SCENES_DIR / "no-such-scene.obj")
 
 
+def test_load_mesh_of_a_malformed_file_raises_value_error_naming_it(tmp_path):
+    path = tmp_path / "broken.obj"
+    path.write_text("v 1 2\nf 1 2 3 4 5\nnot obj at all\n")  # a vertex of two coordinates
+    with pytest.raises(ValueError, match="load_mesh: cannot read .*broken.obj"):
+        trbvh.load_mesh(path)
+
+
 @pytest.mark.parametrize("n", [100, 12_345, 200_000])
 def test_demo_scene_has_exactly_the_requested_triangles(n):
     mesh = trbvh.demo_scene(n)
@@ -69,3 +76,5 @@ def test_demo_scene_refuses_bad_sizes():
         trbvh.demo_scene(10)
     with pytest.raises(TypeError, match="triangles"):
         trbvh.demo_scene(1e5)
+    with pytest.raises(ValueError, match=f"triangles: at most {trbvh._core.MAX_TRIANGLES}"):
+        trbvh.demo_scene(10**12)  # beyond what a BVH indexes; it would only exhaust memory

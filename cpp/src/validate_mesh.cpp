@@ -29,9 +29,9 @@ void validate_mesh_arrays(const MeshView& mesh) {
         throw std::invalid_argument("vertices: null pointer for " + std::to_string(mesh.num_vertices) + " vertices");
     if (mesh.faces == nullptr && mesh.num_faces > 0)
         throw std::invalid_argument("faces: null pointer for " + std::to_string(mesh.num_faces) + " triangles");
-    if (mesh.num_faces > 0 && mesh.num_faces >= static_cast<std::size_t>(INT32_MAX / 2))
+    if (mesh.num_faces > kMaxTriangles)
         throw std::invalid_argument("faces: " + std::to_string(mesh.num_faces) +
-                                    " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
+                                    " triangles exceed the supported maximum of " + std::to_string(kMaxTriangles));
 }
 
 void validate_mesh(const MeshView& mesh, int threads) {

@@ -3,6 +3,7 @@
 
 #include "bindings.hpp"
 #include "trbvh/config.hpp"
+#include "trbvh/mesh.hpp"
 
 #ifdef TRBVH_HAS_CUDA
 #include "device_query.hpp"
@@ -17,6 +18,7 @@ namespace trbvh::python {
 
 void bind_build_info(py::module_& m) {
     m.attr("MAX_THREADS") = kMaxThreads;
+    m.attr("MAX_TRIANGLES") = kMaxTriangles;
     m.def("build_info", []() {
         py::dict d;
         d["version"] = TRBVH_VERSION;

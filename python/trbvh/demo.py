@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _core
 from .mesh import Mesh
 
 _EXTENT = 100.0
@@ -57,6 +58,8 @@ def demo_scene(triangles: int = 1_000_000, seed: int = 0) -> Mesh:
         raise TypeError(f"triangles: expected an int, got {type(triangles).__name__}")
     if triangles < 100:
         raise ValueError(f"triangles: must be >= 100, got {triangles}")
+    if triangles > _core.MAX_TRIANGLES:
+        raise ValueError(f"triangles: at most {_core.MAX_TRIANGLES} (the most a BVH indexes), got {triangles}")
     rng = np.random.default_rng(seed)
     parts_v, parts_f, count = [], [], 0
 

@@ -25,6 +25,9 @@ struct MeshView {
     std::uint32_t index(std::size_t f, int k) const { return faces[3 * f + k]; }
 };
 
+/// The most triangles a BVH can index: its int32 node ids number 2F - 1 nodes.
+constexpr std::size_t kMaxTriangles = INT32_MAX / 2 - 1;
+
 /// Checks the arrays (validate_mesh_arrays), then that every coordinate is finite and every index is in
 /// range, on `threads` threads (0: all available). Throws std::invalid_argument naming the array and the
 /// first bad row.
