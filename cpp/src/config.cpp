@@ -38,6 +38,10 @@ void BuildConfig::validate() const {
             "sbvh_alpha must be in [0, 1], got " + std::to_string(sbvh_alpha));
     require(std::isfinite(sbvh_reference_limit) && sbvh_reference_limit >= 1,
             "sbvh_reference_limit must be a finite number >= 1, got " + std::to_string(sbvh_reference_limit));
+    require_thread_count(threads);
+}
+
+void require_thread_count(int threads) {
     require(threads >= 0 && threads <= kMaxThreads, "threads must be between 1 and " + std::to_string(kMaxThreads) +
                                                          " (or 0 for all), got " + std::to_string(threads));
 }

@@ -70,8 +70,8 @@ void bind_core_math(py::module_& m) {
             if (keys.ndim() != 1 || values.ndim() != 1 || keys.shape(0) != values.shape(0))
                 throw std::invalid_argument("keys, values: expected two 1-D arrays of one length");
             if (key_bits < 1 || key_bits > 64) throw std::invalid_argument("key_bits: expected 1 to 64");
-            if (threads < 1 || threads > kMaxThreads)
-                throw std::invalid_argument("threads: expected 1 to " + std::to_string(kMaxThreads));
+            if (threads < 1) throw std::invalid_argument("threads: expected >= 1");
+            require_thread_count(threads);
             const std::size_t n = static_cast<std::size_t>(keys.shape(0));
             NoInitVector<std::uint64_t> k(keys.data(), keys.data() + n);
             NoInitVector<std::int32_t> v(values.data(), values.data() + n);

@@ -25,9 +25,7 @@ void bind_presplit(py::module_& m) {
             if (faces.ndim() != 2 || faces.shape(1) != 3) throw std::invalid_argument("faces: expected shape (F, 3)");
             if (!std::isfinite(beta) || beta < 0)
                 throw std::invalid_argument("beta: must be a finite number >= 0, got " + std::to_string(beta));
-            if (threads < 0 || threads > kMaxThreads)
-                throw std::invalid_argument("threads: must be 0 to " + std::to_string(kMaxThreads) + ", got " +
-                                            std::to_string(threads));
+            require_thread_count(threads);
             MeshView mesh;
             mesh.vertices = vertices.data();
             mesh.num_vertices = static_cast<std::size_t>(vertices.shape(0));

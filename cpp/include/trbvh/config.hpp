@@ -25,6 +25,9 @@ enum class InvalidTriangles {
 /// and the process can die of it.
 constexpr int kMaxThreads = 1024;
 
+/// Throws std::invalid_argument unless 0 <= threads <= kMaxThreads (0: all available), naming `threads`.
+void require_thread_count(int threads);
+
 /// Everything a build() takes besides the mesh; the defaults are the paper's (§6).
 struct BuildConfig {
     Builder builder = Builder::Trbvh;  ///< the paper's method, the default of Python's trbvh.build() too

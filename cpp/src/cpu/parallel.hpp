@@ -3,7 +3,6 @@
 
 #include <chrono>
 #include <map>
-#include <stdexcept>
 #include <string>
 
 #include "trbvh/config.hpp"
@@ -17,9 +16,7 @@ namespace trbvh::cpu {
 /// The number of threads a build runs with: `requested`, or every available one when 0 (OpenMP's count,
 /// which OMP_NUM_THREADS sets, held to kMaxThreads). A request above kMaxThreads throws std::invalid_argument.
 inline int resolve_threads(int requested) {
-    if (requested > kMaxThreads)
-        throw std::invalid_argument("threads: at most " + std::to_string(kMaxThreads) + ", got " +
-                                    std::to_string(requested));
+    if (requested > kMaxThreads) require_thread_count(requested);  // throws
 #ifdef _OPENMP
     if (requested > 0) return requested;
     const int available = omp_get_max_threads();

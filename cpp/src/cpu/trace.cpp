@@ -37,12 +37,6 @@ void require_array(const void* p, std::size_t count, const char* name) {
         throw std::invalid_argument(std::string(name) + ": null pointer for " + std::to_string(count) + " rays");
 }
 
-void require_threads(int threads) {
-    if (threads < 0 || threads > kMaxThreads)
-        throw std::invalid_argument("threads must be between 1 and " + std::to_string(kMaxThreads) +
-                                    " (or 0 for all), got " + std::to_string(threads));
-}
-
 void require_rays(const RaysView& rays) {
     require_array(rays.origins, rays.count, "rays.origins");
     require_array(rays.directions, rays.count, "rays.directions");
@@ -119,7 +113,7 @@ void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int t
     require_array(hits.prim, rays.count, "hits.prim");
     require_array(hits.u, rays.count, "hits.u");
     require_array(hits.v, rays.count, "hits.v");
-    require_threads(threads);
+    require_thread_count(threads);
     const auto miss = [&](std::size_t i) {
         hits.t[i] = std::numeric_limits<float>::infinity();
         hits.prim[i] = -1;
@@ -143,7 +137,7 @@ void intersect(const Bvh& bvh, const RaysView& rays, const HitsView& hits, int t
 void occluded(const Bvh& bvh, const RaysView& rays, std::uint8_t* out, int threads) {
     require_rays(rays);
     require_array(out, rays.count, "out");
-    require_threads(threads);
+    require_thread_count(threads);
     trace_all<true, false>(
         bvh, rays, threads, [&](std::size_t i, const RayTraversal<true>& walk) { out[i] = walk.found; },
         [&](std::size_t i) { out[i] = 0; }, nullptr);
