@@ -51,10 +51,13 @@ void bind_core_math(py::module_& m) {
         [](const py::array_t<std::uint64_t, py::array::c_style | py::array::forcecast>& sorted_keys) {
             if (sorted_keys.ndim() != 1) throw std::invalid_argument("sorted_keys: expected a 1-D array");
             const std::int64_t m = sorted_keys.shape(0);
+            if (m > kMaxKarrasKeys)
+                throw std::invalid_argument("sorted_keys: more than 2^30 keys (" + std::to_string(m) + ")");
             const std::int64_t internal = m > 0 ? m - 1 : 0;
             py::array_t<std::int32_t> left(internal), right(internal);
             for (std::int64_t i = 0; i < internal; ++i) {
-                const KarrasNode node = karras_internal_node(sorted_keys.data(), m, i);
+                const KarrasNode node = karras_internal_node(sorted_keys.data(), static_cast<std::int32_t>(m),
+                                                             static_cast<std::int32_t>(i));
                 left.mutable_data()[i] = node.left;
                 right.mutable_data()[i] = node.right;
             }
