@@ -75,20 +75,21 @@ struct Candidates {
     int n;
 };
 
-constexpr int kTotalsBlock = 256;  ///< kTotalsBlock / kMaxCandidates threads share each candidate
+constexpr int kTotalsBlock = 256;   ///< threads of a block, shared out evenly among the candidates
 constexpr int kTotalsChunk = 1024;  ///< priorities a block stages in shared memory at a time
 
 /// Σ min(⌊D·p_t⌋, cap) for every candidate D at once. A block stages a chunk of priorities, keeping only those
 /// that the largest D splits at all (D·p_t >= 1; products round monotonically, so no smaller D splits the
-/// others), and the threads of one candidate go through them together. Integer sums: the order in which
-/// the kept priorities land is free.
+/// others), and the threads of one candidate (a block's threads over the candidate count rounded up to a
+/// power of two) go through them together. Integer sums: the order in which the kept priorities land is free.
 __global__ void __launch_bounds__(kTotalsBlock)
     split_totals(const float* priority, std::int64_t m, Candidates c, std::int64_t cap, unsigned long long* out) {
     __shared__ float chunk[kTotalsChunk];
     __shared__ int kept;
     __shared__ unsigned long long block_sum[kMaxCandidates];
-    constexpr int kGroups = kTotalsBlock / kMaxCandidates;
-    const int j = static_cast<int>(threadIdx.x) % kMaxCandidates, group = static_cast<int>(threadIdx.x) / kMaxCandidates;
+    const int lanes = c.n > 1 ? 1 << (32 - __clz(c.n - 1)) : 1;  // threads per group, one per candidate
+    const int groups = kTotalsBlock / lanes;
+    const int j = static_cast<int>(threadIdx.x) % lanes, group = static_cast<int>(threadIdx.x) / lanes;
     if (threadIdx.x < kMaxCandidates) block_sum[threadIdx.x] = 0;
     const double d = j < c.n ? c.d[j] : 0.0;
     unsigned long long sum = 0;
@@ -109,7 +110,7 @@ __global__ void __launch_bounds__(kTotalsBlock)
         }
         __syncthreads();
         if (j < c.n)
-            for (int k = group; k < kept; k += kGroups)
+            for (int k = group; k < kept; k += groups)
                 sum += static_cast<unsigned long long>(split_count(d, chunk[k], cap));
     }
     __syncthreads();

@@ -10,8 +10,14 @@
 
 namespace trbvh {
 
-/// Rounds of bisection the paper finds enough (§5.1); a backend may take the sums of a whole block of them at once.
+/// Rounds of bisection the paper finds enough (§5.1).
 constexpr int kSplitBisectionRounds = 6;
+/// Rounds whose candidates split_scale hands to prefetch at a time: a backend may take their sums in one pass
+/// (2^r − 1 of them), which spares it a trip to the host per round but costs it per candidate. On an H100,
+/// passes of 7 candidates (two for the paper's six rounds) instead of one of 63 took the pre-split of 10.5M
+/// triangles from 2.98 to 2.71 ms; on dragon's 0.87M, where a pass costs little beside its trip to the host,
+/// from 0.400 to 0.407 ms.
+constexpr int kSplitPrefetchRounds = 3;
 
 /// The values of D that `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
 /// breadth-first order: entry k's interval is split at its midpoint, entry 2k + 1 takes the lower half (the
@@ -87,9 +93,9 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
                 hi_exceeds = true;
             }
         }
-        if (block_start < 0 || round - block_start >= kSplitBisectionRounds) {
+        if (block_start < 0 || round - block_start >= kSplitPrefetchRounds) {
             block_start = round;
-            sums.prefetch(bisection_candidates(lo, hi, kSplitBisectionRounds));
+            sums.prefetch(bisection_candidates(lo, hi, kSplitPrefetchRounds));
         }
         const double mid = 0.5 * (lo + hi);
         if (!(lo < mid && mid < hi)) break;
