@@ -55,14 +55,14 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
                                                             std::uint32_t* arrivals) {
     // The schedule in shared memory (raw storage: a __shared__ object cannot run its initializers).
     __shared__ std::uint32_t schedule_words[sizeof(SubsetSchedule) / 4];
-    __shared__ TreeletScratch scratch[kWarpsPerBlock];
+    __shared__ TreeletScratchFor<N> scratch[kWarpsPerBlock];
     for (int i = threadIdx.x; i < static_cast<int>(sizeof(SubsetSchedule) / 4); i += blockDim.x)
         schedule_words[i] = reinterpret_cast<const std::uint32_t*>(&schedule_in)[i];
     __syncthreads();
     const SubsetSchedule& schedule = *reinterpret_cast<const SubsetSchedule*>(schedule_words);
 
     CudaWarp warp;
-    TreeletScratch& sc = scratch[threadIdx.x / kWarpWidth];
+    TreeletScratchFor<N>& sc = scratch[threadIdx.x / kWarpWidth];
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     // The node this lane's walk visits next; -1 once the walk has ended. Other walks may be counting at k
     // already (hence an atomic read), but never at a starting node: no walk passes below it.

@@ -44,11 +44,12 @@ TRBVH_HD bool restructure_treelet(const TreeArrays& tree, std::int32_t root, int
     return true;
 }
 
-/// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32). `root` holds the
-/// root's current children and C(root), as read_treelet_root() reads them.
-template <class Warp>
+/// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32), `sc` a
+/// TreeletScratchFor<L> with L ≥ n. `root` holds the root's current children and C(root), as
+/// read_treelet_root() reads them.
+template <class Warp, class Scratch>
 TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
-                                  const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+                                  const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
     typename Warp::template Lanes<std::int32_t> leaf, internal;
     typename Warp::template Lanes<Aabb> box;
     typename Warp::template Lanes<float> cost;
@@ -56,13 +57,13 @@ TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, const Treelet
     form_treelet(w, tree, root, n, leaf, internal, box, cost, count);
     const float c_opt = optimize_treelet_dp(w, box, cost, count, n, schedule, sah, sc);
     if (!(c_opt < root.cost)) return false;
-    reconstruct_treelet(w, tree, leaf, internal, box, sc, n);
+    reconstruct_treelet(w, tree, leaf, internal, sc, n);
     return true;
 }
 
-template <class Warp>
+template <class Warp, class Scratch>
 TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, std::int32_t root, int n,
-                                  const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+                                  const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
     return restructure_treelet(w, tree, read_treelet_root(tree, root), n, schedule, sah, sc);
 }
 

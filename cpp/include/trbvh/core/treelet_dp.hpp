@@ -26,17 +26,47 @@
 
 namespace trbvh {
 
-/// The DP's arrays, indexed by subset (§4.4): on the GPU the warp's shared memory, on the CPU a local.
-struct TreeletScratch {
-    float cost[1 << kMaxTreeletLeaves];                ///< A(s) until s is optimized, then c_opt[s] (§4.4)
-    std::int32_t count[1 << kMaxTreeletLeaves];        ///< N(s), references under the leaves of s
-    std::uint8_t partition[1 << kMaxTreeletLeaves];    ///< p_opt[s]
+/// Lanes whose subsets step 1 of the warp DP groups by their highest bits (optimize_treelet_dp).
+constexpr int kTreeletGroupBits = 5;
+
+/// Where the warp DP keeps the box of subset s of an n-leaf treelet: s with its n − 5 low bits rotated
+/// above the 5 high ones, so that the 32 lanes of step 1, each holding one value of the high bits, write
+/// 32 consecutive words at a time.
+TRBVH_HD std::uint32_t subset_box_slot(std::uint32_t s, int n) {
+    const int low_bits = n > kTreeletGroupBits ? n - kTreeletGroupBits : 0;
+    return ((s & ((1u << low_bits) - 1u)) << kTreeletGroupBits) | (s >> low_bits);
+}
+
+/// The DP's arrays for treelets of up to `Leaves` leaves, indexed by subset (§4.4): on the GPU the warp's
+/// shared memory, sized by the kernel's treelet size so that more warps fit on an SM; on the CPU a local.
+template <int Leaves>
+struct TreeletScratchFor {
+    float cost[1 << Leaves];              ///< A(s) until s is optimized, then c_opt[s] (§4.4)
+    std::int32_t count[1 << Leaves];      ///< N(s), references under the leaves of s
+    std::uint8_t partition[1 << Leaves];  ///< p_opt[s]
+    /// The warp form's subset boxes, one array per coordinate, at subset_box_slot(s): step 1 unites them
+    /// in leaf order, as a refit would, and the reconstruction writes them to the treelet's nodes.
+    float box[6][1 << Leaves];
+
+    TRBVH_HD void store_box(std::uint32_t slot, const Aabb& b) {
+        box[0][slot] = b.lo.x;
+        box[1][slot] = b.lo.y;
+        box[2][slot] = b.lo.z;
+        box[3][slot] = b.hi.x;
+        box[4][slot] = b.hi.y;
+        box[5][slot] = b.hi.z;
+    }
+    TRBVH_HD Aabb box_at(std::uint32_t slot) const {
+        return {{box[0][slot], box[1][slot], box[2][slot]}, {box[3][slot], box[4][slot], box[5][slot]}};
+    }
 
     // The DP's results as reconstruction reads them (treelet_reconstruction.hpp).
     TRBVH_HD std::uint32_t partition_of(std::uint32_t s) const { return partition[s]; }
     TRBVH_HD float cost_of(std::uint32_t s) const { return cost[s]; }
     TRBVH_HD std::int32_t count_of(std::uint32_t s) const { return count[s]; }
 };
+
+using TreeletScratch = TreeletScratchFor<kMaxTreeletLeaves>;
 
 constexpr float kTreeletInfinity = __builtin_huge_valf();
 
@@ -48,7 +78,8 @@ TRBVH_HD std::uint32_t first_partition(std::uint32_t s) {
 
 /// Eq. 2 for subset s given the cost of its best internal node: the collapse into one leaf wins ties, as
 /// in subtree_cost(). Stores c_opt[s] over A(s) and p_opt[s].
-TRBVH_HD void finish_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s, float internal,
+template <class Scratch>
+TRBVH_HD void finish_subset(Scratch& sc, const SahParams& sah, std::uint32_t s, float internal,
                             std::uint32_t p) {
     const float leaf = collapsed_cost(sah, sc.cost[s], sc.count[s]);
     sc.cost[s] = leaf <= internal ? leaf : internal;
@@ -97,7 +128,8 @@ TRBVH_HD std::uint32_t partition_of_cost(const SahParams& sah, std::uint32_t s, 
 }
 
 /// Lines 13–21 of Alg. 2 for one subset.
-TRBVH_HD void optimize_subset(TreeletScratch& sc, const SahParams& sah, std::uint32_t s) {
+template <class Scratch>
+TRBVH_HD void optimize_subset(Scratch& sc, const SahParams& sah, std::uint32_t s) {
     float best;
     const std::uint32_t p = best_partition(sah, s, sc.cost[s], [&](std::uint32_t t) { return sc.cost[t]; }, best);
     finish_subset(sc, sah, s, best, p);
@@ -110,7 +142,8 @@ TRBVH_HD void optimize_subset(TreeletScratch& sc, const SahParams& sah, std::uin
 /// best_partition(). They start at (saturation bound, first partition), so that a lane without a candidate
 /// below the bound holds what the lowest lane of all holds when no candidate is: the reductions below then
 /// pick the first partition at the bound, as best_partition() does.
-TRBVH_HD void best_partition_in_range(const TreeletScratch& sc, const SahParams& sah, std::uint32_t s,
+template <class Scratch>
+TRBVH_HD void best_partition_in_range(const Scratch& sc, const SahParams& sah, std::uint32_t s,
                                       std::uint32_t first, std::uint32_t x_begin, std::uint32_t x_end,
                                       float& best, std::uint32_t& best_p) {
     const std::uint32_t delta = (s - 1) & s;
@@ -153,8 +186,9 @@ TRBVH_HD float optimize_treelet_dp(const Aabb* box, const float* cost, const std
 }
 
 /// The DP on a warp (§4.5). Lane i < n holds leaf i's box, cost and count.
-///  1. A(s), N(s) for every subset: lane l takes the 2^(n−5) subsets whose 5 highest bits equal l, first
-///     uniting the leaves of those high bits, then adding each combination of the remaining low leaves.
+///  1. A(s), N(s) and the box of every subset: lane l takes the 2^(n−5) subsets whose 5 highest bits equal
+///     l, uniting the leaves of those high bits once, then for each combination of the remaining low leaves
+///     those low leaves and then the high ones' box, so that every box is united in leaf order.
 ///  2. c_opt of single leaves, and +inf for the empty set (see best_partition_in_range).
 ///  3. Sizes 2 … n−2 by the pre-generated schedule, one subset per lane and round.
 ///  4. Size n−1: n subsets, 4 lanes each, every lane a quarter of the partitions, then a min-reduction.
@@ -162,14 +196,14 @@ TRBVH_HD float optimize_treelet_dp(const Aabb* box, const float* cost, const std
 ///  Each lane's share of 4 and 5 starts at the partition the schedule holds for it (make_partition_shares).
 /// Reductions pick the lowest lane holding the minimum; lanes hold increasing ranges of p, so this is the
 /// lowest minimal p, as in the one-thread form.
-template <class Warp>
+template <class Warp, class Scratch>
 TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<Aabb>& box,
                                    const typename Warp::template Lanes<float>& cost,
                                    const typename Warp::template Lanes<std::int32_t>& count, int n,
-                                   const SubsetSchedule& schedule, const SahParams& sah, TreeletScratch& sc) {
+                                   const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
     using FloatLanes = typename Warp::template Lanes<float>;
     using BoolLanes = typename Warp::template Lanes<bool>;
-    constexpr int kGroupBits = 5;
+    constexpr int kGroupBits = kTreeletGroupBits;
     const std::uint32_t full = (1u << n) - 1u;
 
     // 1. Areas and counts, grouped by the 5 highest bits of s.
@@ -201,13 +235,17 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
         for (std::uint32_t low = 0; low < (1u << low_bits); ++low) {
             const std::uint32_t s = (static_cast<std::uint32_t>(lane) << low_bits) | low;
             if ((s & (s - 1)) == 0) continue;  // empty set and single leaves
-            Aabb b = high_box[lane];
+            // Low leaves first: a min or max that ties (+0 against −0) keeps the later leaf's value, both
+            // here and in a refit that unites the leaves one by one in order, so the boxes agree bit for bit.
+            Aabb b = Aabb::empty();
             std::int32_t c = high_count[lane];
             for (int i = 0; i < low_bits; ++i)
                 if ((low >> i) & 1) {
                     b.grow(low_box[i]);
                     c += low_count[i];
                 }
+            b.grow(high_box[lane]);
+            sc.store_box((low << kGroupBits) | static_cast<std::uint32_t>(lane), b);
             sc.cost[s] = b.half_area();
             sc.count[s] = c;
         }

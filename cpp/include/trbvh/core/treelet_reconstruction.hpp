@@ -70,12 +70,12 @@ TRBVH_HD void write_treelet(const TreeArrays& tree, const TreeletNodes& nodes, c
 }
 
 /// Reconstruction and write-back on a warp: the expansion is uniform (every lane follows it and lane j
-/// records slot j), the boxes are united from broadcast leaf boxes, and lane j writes node j.
-template <class Warp>
+/// records slot j), and lane j writes node j with the box the DP united for its subset (in leaf order,
+/// as write_treelet() unites it).
+template <class Warp, class Scratch>
 TRBVH_HD void reconstruct_treelet(Warp& w, const TreeArrays& tree,
                                   const typename Warp::template Lanes<std::int32_t>& leaf,
-                                  const typename Warp::template Lanes<std::int32_t>& internal,
-                                  const typename Warp::template Lanes<Aabb>& leaf_box, const TreeletScratch& sc,
+                                  const typename Warp::template Lanes<std::int32_t>& internal, const Scratch& sc,
                                   int n) {
     typename Warp::template Lanes<std::uint32_t> subset;
     typename Warp::template Lanes<std::int32_t> left, right;
@@ -103,23 +103,16 @@ TRBVH_HD void reconstruct_treelet(Warp& w, const TreeArrays& tree,
             if (lane == slot[1]) subset[lane] = child[1];
         });
     }
-    typename Warp::template Lanes<Aabb> box;
-    w.for_each_lane([&](int lane) { box[lane] = Aabb::empty(); });
-    for (int i = 0; i < n; ++i) {
-        const Aabb b = w.broadcast(leaf_box, i);
-        w.for_each_lane([&](int lane) {
-            if (lane < n - 1 && ((subset[lane] >> i) & 1)) box[lane].grow(b);
-        });
-    }
     w.for_each_lane([&](int lane) {
         if (lane >= n - 1) return;
         const std::int32_t v = internal[lane];
+        const Aabb box = sc.box_at(subset_box_slot(subset[lane], n));
         tree.left[v] = left[lane];
         tree.right[v] = right[lane];
         tree.parent[left[lane]] = v;
         tree.parent[right[lane]] = v;
-        tree.box[v] = box[lane];
-        tree.area[v] = box[lane].half_area();
+        tree.box[v] = box;
+        tree.area[v] = box.half_area();
         tree.count[v] = sc.count[subset[lane]];
         tree.cost[v] = sc.cost[subset[lane]];
     });
