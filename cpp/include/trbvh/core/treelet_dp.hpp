@@ -245,7 +245,7 @@ TRBVH_HD float optimize_treelet_dp(Warp& w, const typename Warp::template Lanes<
                     c += low_count[i];
                 }
             b.grow(high_box[lane]);
-            sc.store_box((low << kGroupBits) | static_cast<std::uint32_t>(lane), b);
+            sc.store_box(subset_box_slot(s, n), b);  // (low << 5) | lane: the lanes write consecutive words
             sc.cost[s] = b.half_area();
             sc.count[s] = c;
         }
