@@ -1,6 +1,7 @@
 // The CUDA build pipeline (paper Fig. 3); every stage runs on the backend's stream and is timed by CUDA
-// events. Host synchronization happens only where a size decides an allocation: after the input check
-// and inside the leaf collapse (the final node and reference counts).
+// events. Host synchronization happens only where a size decides an allocation: in the pre-split (D, which
+// sizes the references, and the split tasks a full pool left over) and in the leaf collapse (the final node
+// and reference counts); the input check's verdict is read at the first of them.
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -116,11 +117,11 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
     MemoryWatch memory;
     StageEvents timer;
 
-    // The input check's verdict is read at the first synchronize; before pre-splitting, which reads the
-    // triangles' vertices, or when there are faces but no vertices, at once.
+    // The input check's verdict is read at the first synchronize (the kernels before it read the mesh
+    // safely), or at once when there are faces but no vertices.
     const InputCheck input(mesh);
     const auto raise_if_bad_input = [&] { input.raise_if_bad(); };
-    if (config.split_budget > 0 || mesh.num_faces == 0 || mesh.num_vertices == 0) {
+    if (mesh.num_faces == 0 || mesh.num_vertices == 0) {
         synchronize("checking the input");
         input.raise_if_bad();
     }
@@ -129,7 +130,7 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
         DeviceReferences refs = triangle_references(mesh, !(config.split_budget > 0));
         timer.lap("references");
         if (config.split_budget > 0) {  // §5; validate() admits it only for the builders that take it
-            refs = presplit(mesh, std::move(refs), config.split_budget);
+            refs = presplit(mesh, std::move(refs), config.split_budget, raise_if_bad_input);
             timer.lap("presplit");
         }
         out.num_split_references = refs.size();

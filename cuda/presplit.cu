@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include <cuda/atomic>
+
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
 #include "launch.cuh"
@@ -22,13 +24,19 @@ namespace {
 /// As on the CPU: no more references than the intermediate tree's int32 node ids can number.
 constexpr std::int64_t kMaxReferences = std::int64_t{1} << 30;
 
+/// The mesh as the pre-split reads it. It runs before the input check's verdict is known, so, as the reference
+/// boxes do (triangle_references.cu), it reads the origin for an index out of range or a coordinate that is NaN
+/// or infinite; the build raises before it uses any result of such a mesh.
 struct MeshPointers {
     const float* vertices;
+    std::uint32_t num_vertices;
     const std::uint32_t* faces;
 
     __device__ Vec3 vertex(std::uint32_t v) const {
+        if (v >= num_vertices) return {0.0f, 0.0f, 0.0f};
         const float* p = vertices + 3 * static_cast<std::size_t>(v);
-        return {p[0], p[1], p[2]};
+        const Vec3 q{p[0], p[1], p[2]};
+        return isfinite(q.x) && isfinite(q.y) && isfinite(q.z) ? q : Vec3{0.0f, 0.0f, 0.0f};
     }
     __device__ void triangle(std::int32_t prim, Vec3& a, Vec3& b, Vec3& c) const {
         const std::uint32_t* f = faces + 3 * static_cast<std::int64_t>(prim);
@@ -225,7 +233,9 @@ struct SplitOutput {
     Aabb* box;
     std::int32_t* prim;
     std::int32_t* filled;
+    /// Pieces for the next launch, written from the back of the array, whose front is the task exchange.
     PoolTask* overflow;
+    std::int64_t overflow_capacity;
     std::int32_t* overflow_count;
     unsigned long long* unused;  ///< slots left empty by pieces too thin to cut
 
@@ -236,9 +246,92 @@ struct SplitOutput {
     }
 };
 
+/// Tasks that warps hand to one another, so that a warp whose pool holds many tasks (a run of large triangles,
+/// which neighbour one another in many meshes) does not split them alone while other warps have nothing left:
+/// a warp holding two rounds of tasks or more while some warp waits hands 32 of them over. The chunks of 32
+/// lie at the front of the overflow array. Each task of a launch makes one split, so the exchange's tasks and
+/// the overflow's together number at most s_max, the array's size, and a chunk is never reused.
+struct TaskExchange {
+    PoolTask* slot;
+    unsigned long long* reserved;  ///< tasks in chunks a giver has taken (a multiple of 32)
+    unsigned long long* claimed;   ///< tasks in chunks a taker has taken
+    std::int32_t* ready;           ///< per chunk: 1 once its tasks are written
+    std::int32_t* idle;            ///< warps that hold no task and can fetch none
+    std::int32_t* waiting;         ///< warps without work waiting for some
+};
+
+using DeviceCounter = ::cuda::atomic_ref<unsigned long long, ::cuda::thread_scope_device>;
+using DeviceFlag = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
+
+/// Backoff of a warp waiting for tasks, in ns (__nanosleep sleeps up to twice as long).
+constexpr unsigned kFirstSleep = 32, kLongestSleep = 256;
+/// Warps that wait for tasks at most; others end at once (the few that wait take what is handed over).
+constexpr int kMaxWaiting = 64;
+
+/// Fills the empty pool of an idle warp with 32 tasks from the exchange; false when there is nothing to wait
+/// for: every one of the launch's `warps` is idle (only a warp holding tasks can hand some over) and no chunk
+/// is left in the exchange. A warp that gives tasks away does not end while any are left, so it takes back
+/// its own chunks if no other warp does.
+__device__ bool take_tasks(const TaskExchange& x, std::int32_t warps, PoolTask* pool, unsigned lane) {
+    bool waited = false;
+    for (unsigned sleep_ns = kFirstSleep;; sleep_ns = min(2 * sleep_ns, kLongestSleep)) {
+        long long chunk = -1;
+        int over = 0;
+        if (lane == 0) {
+            DeviceCounter claimed(*x.claimed), reserved(*x.reserved);
+            for (unsigned long long c = claimed.load(::cuda::memory_order_relaxed);
+                 c < reserved.load(::cuda::memory_order_relaxed);) {
+                if (claimed.compare_exchange_weak(c, c + kWarpWidth, ::cuda::memory_order_relaxed)) {
+                    chunk = static_cast<long long>(c);
+                    break;
+                }
+            }
+            if (chunk >= 0) {
+                atomicSub(x.idle, 1);
+            } else {
+                over = DeviceFlag(*x.idle).load(::cuda::memory_order_relaxed) == warps ||
+                       (!waited && DeviceFlag(*x.waiting).load(::cuda::memory_order_relaxed) >= kMaxWaiting);
+            }
+            if ((chunk >= 0 || over) && waited) atomicSub(x.waiting, 1);
+            if (chunk < 0 && !over && !waited) atomicAdd(x.waiting, 1);
+        }
+        chunk = __shfl_sync(0xffffffffu, chunk, 0);
+        if (chunk >= 0) {
+            // The giver reserved the chunk before writing it: wait for its release.
+            DeviceFlag ready(x.ready[chunk / kWarpWidth]);
+            while (ready.load(::cuda::memory_order_acquire) == 0) __nanosleep(kFirstSleep);
+            pool[lane] = x.slot[chunk + lane];
+            __syncwarp();
+            return true;
+        }
+        if (__shfl_sync(0xffffffffu, over, 0)) return false;
+        waited = true;
+        __nanosleep(sleep_ns);
+    }
+}
+
+/// Hands the 32 oldest tasks of a pool of `size` >= 64 (those with the most splits left) to the exchange.
+__device__ void give_tasks(const TaskExchange& x, PoolTask* pool, int size, unsigned lane) {
+    unsigned long long chunk = 0;
+    if (lane == 0) chunk = atomicAdd(x.reserved, static_cast<unsigned long long>(kWarpWidth));
+    chunk = __shfl_sync(0xffffffffu, chunk, 0);
+    x.slot[chunk + lane] = pool[lane];
+    for (int j = 0; j + kWarpWidth < size; j += kWarpWidth) {  // the rest moves down by 32
+        PoolTask t;
+        const bool moves = j + kWarpWidth + static_cast<int>(lane) < size;
+        if (moves) t = pool[j + kWarpWidth + lane];
+        __syncwarp();
+        if (moves) pool[j + lane] = t;
+        __syncwarp();
+    }
+    // After the warp's barrier every lane's slot is written: one release publishes them all.
+    if (lane == 0) DeviceFlag(x.ready[chunk / kWarpWidth]).store(1, ::cuda::memory_order_release);
+}
+
 /// §5.1's per-warp pool of split tasks in shared memory.
 __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
-    split_pool(MeshPointers mesh, const Aabb* grid_bounds, TaskSource src, unsigned long long* next, SplitOutput out) {
+    split_pool(MeshPointers mesh, const Aabb* grid_bounds, TaskSource src, unsigned long long* next, SplitOutput out,
+               TaskExchange exchange) {
     __shared__ PoolTask pools[kPoolWarps][kPoolCapacity];
     PoolTask* pool = pools[threadIdx.x / kWarpWidth];
     const unsigned lane = threadIdx.x % kWarpWidth;
@@ -246,6 +339,7 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
     const MortonGrid grid = morton_grid(*grid_bounds);
     int size = 0;  // the same in every lane
     bool source_left = true;
+    const auto warps = static_cast<std::int32_t>(gridDim.x * kPoolWarps);
     while (true) {
         if (size < kWarpWidth && source_left) {
             // Fetch the next 32 inputs; triangles without splits are references already.
@@ -280,7 +374,12 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
             __syncwarp();
             continue;
         }
-        if (size == 0) return;
+        if (size == 0) {
+            if (lane == 0) atomicAdd(exchange.idle, 1);
+            if (!take_tasks(exchange, warps, pool, lane)) return;
+            size = kWarpWidth;
+            continue;
+        }
 
         // Up to 32 tasks off the top of the pool, one per lane.
         const int k = size < kWarpWidth ? size : kWarpWidth;
@@ -316,13 +415,21 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
             // A full pool hands its new pieces to the next launch.
             int base = 0;
             if (lane == 0 && pieces > 0) base = atomicAdd(out.overflow_count, pieces);
-            dst = out.overflow + __shfl_sync(0xffffffffu, base, 0);
+            dst = out.overflow + (out.overflow_capacity - __shfl_sync(0xffffffffu, base, 0) - pieces);
         } else {
             size += pieces;
         }
         if (push[0]) dst[__popc(first & lower)] = piece[0];
         if (push[1]) dst[__popc(first) + __popc(second & lower)] = piece[1];
         __syncwarp();
+        if (size >= 2 * kWarpWidth) {
+            int waiting = 0;
+            if (lane == 0) waiting = DeviceFlag(*exchange.waiting).load(::cuda::memory_order_relaxed);
+            if (__shfl_sync(0xffffffffu, waiting, 0) > 0) {
+                give_tasks(exchange, pool, size, lane);
+                size -= kWarpWidth;
+            }
+        }
     }
 }
 
@@ -334,19 +441,24 @@ __global__ void gather_filled(std::int64_t slots, const std::int32_t* filled, co
     dense_prim[index[i]] = prim[i];
 }
 
+/// Blocks of split_pool that fit on the device at once: a warp that waits for tasks counts on every warp of
+/// the launch having started.
 unsigned pool_blocks() {
     static const unsigned blocks = [] {
-        int device = 0, sms = 0;
+        int device = 0, sms = 0, per_sm = 0;
         check(cudaGetDevice(&device), "cudaGetDevice");
         check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device), "cudaDeviceGetAttribute");
-        return static_cast<unsigned>(sms) * 8u;
+        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, split_pool, kPoolWarps * kWarpWidth, 0),
+              "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
+        return static_cast<unsigned>(sms * (per_sm > 0 ? per_sm : 1));
     }();
     return blocks;
 }
 
 }  // namespace
 
-DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles, float beta) {
+DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles, float beta,
+                          const std::function<void()>& after_first_sync) {
     const std::int64_t m = static_cast<std::int64_t>(triangles.size());
     const double budget = std::floor(static_cast<double>(beta) * static_cast<double>(m));
     if (!(budget < static_cast<double>(kMaxReferences - m)))
@@ -355,7 +467,9 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     const std::int64_t s_max = static_cast<std::int64_t>(budget);
     if (s_max <= 0) return triangles;
     cudaStream_t s = backend_stream();
-    const MeshPointers mesh_ptrs{mesh.vertices, mesh.faces};
+    const MeshPointers mesh_ptrs{
+        mesh.vertices, static_cast<std::uint32_t>(mesh.num_vertices < UINT32_MAX ? mesh.num_vertices : UINT32_MAX),
+        mesh.faces};
 
     // §5.2: the priorities over the grid the LBVH of the unsplit triangles would use.
     DeviceBuffer<Aabb> grid_bounds = centroid_bounds(triangles);
@@ -369,6 +483,7 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     check_launch("split priorities");
     DevicePrioritySums sums(priority.data(), m, s_max, max_bits);
     const SplitScale scale = split_scale(sums, s_max);
+    after_first_sync();
     if (!(scale.d > 0.0)) return triangles;
 
     // s_t + 1 slots per triangle, laid out by a prefix sum: positions depend on the input alone. The search
@@ -390,18 +505,29 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     out.prim = DeviceBuffer<std::int32_t>(slots, "split reference triangles");
     DeviceBuffer<std::int32_t> filled(slots, "split slots in use");
     check(cudaMemsetAsync(filled.data(), 0, filled.bytes(), s), "split slots in use");
-    // Tasks in the overflow own disjoint parts of the split forest, each with a split: at most s_max.
+    // Tasks in the overflow and the exchange own disjoint parts of the split forest, each with a split: at most
+    // s_max together.
     DeviceBuffer<PoolTask> overflow, overflow_next(s_max, "split task overflow");
     unsigned long long* next = counters.data() + 1;
     auto* overflow_count = reinterpret_cast<std::int32_t*>(counters.data() + 2);
     unsigned long long* unused = counters.data() + 3;
+    // The exchange's four counters, 128 bytes apart (each its own cache line), and a ready flag per chunk.
+    constexpr std::size_t kLine = 16;
+    const std::size_t chunks = static_cast<std::size_t>(s_max / kWarpWidth + 1);
+    DeviceBuffer<unsigned long long> exchange_words(4 * kLine + (chunks + 1) / 2, "split task exchange");
+    unsigned long long* x = exchange_words.data();
     TaskSource src{triangles.box.data(), triangles.prim.data(), offset.data(), nullptr, m};
     std::uint64_t* words = pinned_words() + kPinnedPresplit;
     while (true) {
         check(cudaMemsetAsync(next, 0, 2 * sizeof(unsigned long long), s), "split task counters");
+        check(cudaMemsetAsync(x, 0, exchange_words.bytes(), s), "split task exchange");
+        const TaskExchange exchange{overflow_next.data(), x, x + kLine, reinterpret_cast<std::int32_t*>(x + 4 * kLine),
+                                    reinterpret_cast<std::int32_t*>(x + 2 * kLine),
+                                    reinterpret_cast<std::int32_t*>(x + 3 * kLine)};
         split_pool<<<pool_blocks(), kPoolWarps * kWarpWidth, 0, s>>>(
             mesh_ptrs, grid_bounds.data(), src, next,
-            {out.box.data(), out.prim.data(), filled.data(), overflow_next.data(), overflow_count, unused});
+            {out.box.data(), out.prim.data(), filled.data(), overflow_next.data(), s_max, overflow_count, unused},
+            exchange);
         check_launch("split_pool");
         check(cudaMemcpyAsync(words, counters.data() + 2, 2 * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
               "reading the split task overflow");
@@ -410,7 +536,7 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
         if (pending == 0) break;
         overflow = std::move(overflow_next);
         overflow_next = DeviceBuffer<PoolTask>(s_max, "split task overflow");
-        src = {nullptr, nullptr, nullptr, overflow.data(), pending};
+        src = {nullptr, nullptr, nullptr, overflow.data() + (s_max - pending), pending};
     }
     triangles = DeviceReferences{};
     overflow.reset();

@@ -93,6 +93,20 @@ def test_one_leaf_of_ten_thousand_copies_equals_cpu(config):
     assert_same_arrays(gpu.to_numpy(), cpu.to_numpy())
 
 
+def test_heavily_split_large_triangles_equal_cpu():
+    """64 large triangles among 10,000 small ones with a budget of 8 splits a triangle: the large ones take 672 to
+    1,887 splits each, so the two warps that fetch them fill their pools (more launches take the overflow) and
+    hand tasks to the warps that wait."""
+    rng = np.random.default_rng(7)
+    big = rng.uniform(-100, 100, size=(64, 3, 3))
+    small = rng.uniform(-100, 100, size=(10_000, 1, 3)) + rng.normal(scale=0.01, size=(10_000, 3, 3))
+    v = np.concatenate([big, small]).astype(np.float32).reshape(-1, 3)
+    f = np.arange(len(v), dtype=np.int32).reshape(-1, 3)
+    gpu, cpu = both(v, f, builder="trbvh", split_budget=8.0)
+    assert gpu.stats["split_references"] == cpu.stats["split_references"] > 80_000
+    assert_same_arrays(gpu.to_numpy(), cpu.to_numpy())
+
+
 def test_all_equal_centroids_equal_cpu():
     rng = np.random.default_rng(5)
     base = rng.normal(size=(4096, 3, 3))

@@ -109,8 +109,9 @@ def cpu_message(vertices, faces) -> str:
     return str(info.value)
 
 
+@pytest.mark.parametrize("budget", [0.0, 0.3])  # the pre-split reads the mesh before the check's verdict is known
 @pytest.mark.parametrize("bad", ["nan_vertex", "inf_vertex", "index_too_large", "negative_index"])
-def test_bad_device_values_give_the_cpu_message(bad):
+def test_bad_device_values_give_the_cpu_message(bad, budget):
     v, f = random_mesh(500, seed=2)
     if bad == "nan_vertex":
         v[123, 1] = np.nan
@@ -122,8 +123,10 @@ def test_bad_device_values_give_the_cpu_message(bad):
         f[44, 0] = -3
     expected = cpu_message(v, f) if bad != "negative_index" else "faces: row 44 has negative index -3"
     with pytest.raises(ValueError) as info:
-        trbvh.build(cp.asarray(v), cp.asarray(f), device="cuda")
+        trbvh.build(cp.asarray(v), cp.asarray(f), device="cuda", split_budget=budget)
     assert str(info.value) == expected
+    good_v, good_f = random_mesh(500, seed=3)
+    assert trbvh.build(cp.asarray(good_v), cp.asarray(good_f), device="cuda", split_budget=budget).sah_cost() > 0
 
 
 def test_host_memory_posing_as_device_memory_is_refused_and_the_process_goes_on():
