@@ -90,16 +90,20 @@ constexpr int kTotalsChunk = 1024;  ///< priorities a block stages in shared mem
 /// that the largest D splits at all (D·p_t >= 1; products round monotonically, so no smaller D splits the
 /// others), and the threads of one candidate (a block's threads over the candidate count rounded up to a
 /// power of two) go through them together. Integer sums: the order in which the kept priorities land is free.
+/// The candidates are `given`, or those in device memory at `found` if it is not null.
 __global__ void __launch_bounds__(kTotalsBlock)
-    split_totals(const float* priority, std::int64_t m, Candidates c, std::int64_t cap, unsigned long long* out) {
+    split_totals(const float* priority, std::int64_t m, Candidates given, const Candidates* found, std::int64_t cap,
+                 unsigned long long* out) {
     __shared__ float chunk[kTotalsChunk];
     __shared__ int kept;
     __shared__ unsigned long long block_sum[kMaxCandidates];
-    const int lanes = c.n > 1 ? 1 << (32 - __clz(c.n - 1)) : 1;  // threads per group, one per candidate
+    const int n = found ? found->n : given.n;
+    const double d_max = found ? found->d_max : given.d_max;
+    const int lanes = n > 1 ? 1 << (32 - __clz(n - 1)) : 1;  // threads per group, one per candidate
     const int groups = kTotalsBlock / lanes;
     const int j = static_cast<int>(threadIdx.x) % lanes, group = static_cast<int>(threadIdx.x) / lanes;
     if (threadIdx.x < kMaxCandidates) block_sum[threadIdx.x] = 0;
-    const double d = j < c.n ? c.d[j] : 0.0;
+    const double d = j < n ? (found ? found->d[j] : given.d[j]) : 0.0;
     unsigned long long sum = 0;
     for (std::int64_t base = blockIdx.x * static_cast<std::int64_t>(kTotalsChunk); base < m;
          base += static_cast<std::int64_t>(gridDim.x) * kTotalsChunk) {
@@ -108,7 +112,7 @@ __global__ void __launch_bounds__(kTotalsBlock)
         __syncthreads();
         for (int k = static_cast<int>(threadIdx.x); k < kTotalsChunk; k += kTotalsBlock) {
             const float p = base + k < m ? priority[base + k] : 0.0f;
-            const bool splits = !(c.d_max * static_cast<double>(p) < 1.0);  // a NaN is kept, as split_count counts it
+            const bool splits = !(d_max * static_cast<double>(p) < 1.0);  // a NaN is kept, as split_count counts it
             const std::uint32_t votes = __ballot_sync(0xffffffffu, splits);
             const int lane = static_cast<int>(threadIdx.x) & 31;
             int first = 0;
@@ -117,15 +121,28 @@ __global__ void __launch_bounds__(kTotalsBlock)
             if (splits) chunk[first + __popc(votes & ((1u << lane) - 1u))] = p;
         }
         __syncthreads();
-        if (j < c.n)
+        if (j < n)
             for (int k = group; k < kept; k += groups)
                 sum += static_cast<unsigned long long>(split_count(d, chunk[k], cap));
     }
     __syncthreads();
-    if (j < c.n && sum != 0) atomicAdd(&block_sum[j], sum);
+    if (j < n && sum != 0) atomicAdd(&block_sum[j], sum);
     __syncthreads();
-    if (static_cast<int>(threadIdx.x) < c.n && block_sum[threadIdx.x] != 0)
+    if (static_cast<int>(threadIdx.x) < n && block_sum[threadIdx.x] != 0)
         atomicAdd(&out[threadIdx.x], block_sum[threadIdx.x]);
+}
+
+/// Eq. 3's D_min from the maximum and the fixed-point Σp_t, as split_scale finds it, so that its sum can be
+/// taken before the host has seen Σp_t; no candidate when no priority is positive.
+__global__ void eq3_candidate(const int* max_bits, const unsigned long long* fixed_sum, std::int64_t s_max,
+                              Candidates* c) {
+    const float p_max = __int_as_float(*max_bits);
+    c->n = 0;
+    if (!(p_max > 0.0f)) return;
+    int e_max;
+    frexpf(p_max, &e_max);
+    c->d[0] = c->d_max = eq3_d_min(s_max, priority_sum_of_fixed_point(*fixed_sum, e_max));
+    c->n = 1;
 }
 
 unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
@@ -133,33 +150,56 @@ unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
     return b < 1 ? 1u : (b < 1024 ? static_cast<unsigned>(b) : 1024u);
 }
 
-/// The sums split_scale (core/split_scale.hpp) asks for, on the GPU. The maximum comes with the priorities
-/// and Σp_t follows it without a trip to the host; the sums of a block of bisection rounds, which split_scale
-/// hands over in advance, are taken in one pass and kept for it to ask.
+/// Meshes up to this many triangles take the sums of all six rounds of bisection in one pass (63 candidates),
+/// larger ones kSplitPrefetchRounds at a time.
+constexpr std::int64_t kOnePassSearchMax = std::int64_t{1} << 21;
+
+/// The sums split_scale (core/split_scale.hpp) asks for, on the GPU. The maximum comes with the priorities,
+/// and Σp_t and the sum for Eq. 3's D_min follow it without a trip to the host; the sums of a block of
+/// bisection rounds, which split_scale hands over in advance, are taken in one pass and kept for it to ask.
 class DevicePrioritySums {
 public:
     DevicePrioritySums(const float* priority, std::int64_t m, std::int64_t s_max, const int* max_bits)
-        : priority_(priority), m_(m), s_max_(s_max), max_bits_(max_bits), result_(kMaxCandidates, "split sums") {}
+        : priority_(priority), m_(m), s_max_(s_max), max_bits_(max_bits), result_(kMaxCandidates, "split sums"),
+          d_min_(1, "split candidate") {}
 
     float max_priority() {
         cudaStream_t s = backend_stream();
-        check(cudaMemsetAsync(result_.data(), 0, sizeof(unsigned long long), s), "split sums");
+        check(cudaMemsetAsync(result_.data(), 0, 2 * sizeof(unsigned long long), s), "split sums");
         fixed_point_sum<<<reduction_blocks(m_, kBlockSize), kBlockSize, 0, s>>>(priority_, m_, max_bits_,
                                                                                  result_.data());
         check_launch("fixed_point_sum");
+        eq3_candidate<<<1, 1, 0, s>>>(max_bits_, result_.data(), s_max_, d_min_.data());
+        check_launch("eq3_candidate");
+        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, Candidates{},
+                                                                                  d_min_.data(), s_max_ + 1,
+                                                                                  result_.data() + 1);
+        check_launch("split_totals");
         std::uint64_t* words = pinned_words() + kPinnedPresplit;
         check(cudaMemcpyAsync(words, max_bits_, sizeof(int), cudaMemcpyDeviceToHost, s), "reading a split sum");
-        check(cudaMemcpyAsync(words + 1, result_.data(), sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
+        check(cudaMemcpyAsync(words + 1, result_.data(), 2 * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
+              "reading a split sum");
+        check(cudaMemcpyAsync(words + 3, &d_min_.data()->d[0], sizeof(double), cudaMemcpyDeviceToHost, s),
+              "reading a split sum");
+        check(cudaMemcpyAsync(words + 4, &d_min_.data()->n, sizeof(int), cudaMemcpyDeviceToHost, s),
               "reading a split sum");
         synchronize("reading a split sum");
         float p_max;
         std::memcpy(&p_max, words, sizeof(p_max));
         fixed_sum_ = words[1];
+        known_.clear();
+        if (static_cast<int>(words[4] & 0xffffffffu) == 1) {
+            double d_min;
+            std::memcpy(&d_min, words + 3, sizeof(d_min));
+            known_.emplace_back(d_min, static_cast<std::int64_t>(words[2]));
+        }
         return p_max;
     }
 
     /// The fixed-point sum taken by max_priority, whose e_max split_scale passes back.
-    double priority_sum(int e_max) const { return std::ldexp(static_cast<double>(fixed_sum_), e_max - 32); }
+    double priority_sum(int e_max) const { return priority_sum_of_fixed_point(fixed_sum_, e_max); }
+
+    int prefetch_rounds() const { return m_ <= kOnePassSearchMax ? kSplitBisectionRounds : kSplitPrefetchRounds; }
 
     std::int64_t total_splits(double d) {
         for (const auto& [value, count] : known_)
@@ -185,8 +225,8 @@ private:
         }
         cudaStream_t s = backend_stream();
         check(cudaMemsetAsync(result_.data(), 0, result_.bytes(), s), "split sums");
-        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, c, s_max_ + 1,
-                                                                                  result_.data());
+        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, c, nullptr,
+                                                                                  s_max_ + 1, result_.data());
         check_launch("split_totals");
         std::uint64_t* words = pinned_words() + kPinnedPresplit + 2;
         check(cudaMemcpyAsync(words, result_.data(), c.n * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
@@ -199,6 +239,7 @@ private:
     std::int64_t m_, s_max_;
     const int* max_bits_;
     DeviceBuffer<unsigned long long> result_;
+    DeviceBuffer<Candidates> d_min_;
     unsigned long long fixed_sum_ = 0;
     std::vector<std::pair<double, std::int64_t>> known_;
 };

@@ -43,7 +43,7 @@ public:
         std::uint64_t sum = 0;
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(+ : sum)
         for (std::int64_t t = 0; t < m_; ++t) sum += priority_fixed_point(p_[t], e_max);
-        return std::ldexp(static_cast<double>(sum), e_max - 32);
+        return priority_sum_of_fixed_point(sum, e_max);
     }
 
     std::int64_t total_splits(double d) const {
@@ -55,6 +55,7 @@ public:
 
     /// One pass per sum asked for is cheaper here than many sums in one pass.
     void prefetch(const std::vector<double>&) const {}
+    int prefetch_rounds() const { return kSplitPrefetchRounds; }
 
 private:
     const NoInitVector<float>& p_;

@@ -296,6 +296,11 @@ TRBVH_HD std::uint64_t priority_fixed_point(float priority, int e_max) {
            1u;
 }
 
+/// Σp_t from a sum of priority_fixed_point() terms: the sum times 2^(e_max − 32).
+TRBVH_HD double priority_sum_of_fixed_point(std::uint64_t sum, int e_max) {
+    return static_cast<double>(sum) * split_detail::double_power_of_two(e_max - 32);
+}
+
 /// The plane a split task cuts `box` at (§5.2): the most important spatial-median plane it crosses; a
 /// box within one cell of the grid is cut at the middle of its longest axis instead. False when the box
 /// is too thin to cut.

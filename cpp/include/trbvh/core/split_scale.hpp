@@ -8,16 +8,23 @@
 #include <cstdint>
 #include <vector>
 
+#include "trbvh/core/hd.hpp"
+
 namespace trbvh {
 
 /// Rounds of bisection the paper finds enough (§5.1).
 constexpr int kSplitBisectionRounds = 6;
-/// Rounds whose candidates split_scale hands to prefetch at a time: a backend may take their sums in one pass
-/// (2^r − 1 of them), which spares it a trip to the host per round but costs it per candidate. On an H100,
-/// passes of 7 candidates (two for the paper's six rounds) instead of one of 63 took the pre-split of 10.5M
-/// triangles from 2.98 to 2.71 ms; on dragon's 0.87M, where a pass costs little beside its trip to the host,
-/// from 0.400 to 0.407 ms.
+/// Rounds whose candidates split_scale hands to prefetch at a time, unless the backend asks for other blocks: a
+/// backend may take their sums in one pass (2^r − 1 of them), which spares it a trip to the host per round but
+/// costs it per candidate. On an H100, passes of 7 candidates (two for the paper's six rounds) instead of one of
+/// 63 took the pre-split of 10.5M triangles from 2.98 to 2.71 ms; on dragon's 0.87M, where a pass costs little
+/// beside its trip to the host, from 0.400 to 0.407 ms.
 constexpr int kSplitPrefetchRounds = 3;
+
+/// Eq. 3: D_min = s_max / Σp_t.
+TRBVH_HD double eq3_d_min(std::int64_t s_max, double priority_sum) {
+    return static_cast<double>(s_max) / priority_sum;
+}
 
 /// The values of D that `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
 /// breadth-first order: entry k's interval is split at its midpoint, entry 2k + 1 takes the lower half (the
@@ -55,6 +62,7 @@ struct SplitScale {
 ///   double priority_sum(int e_max);                  Σp_t from split.hpp's fixed-point terms (an upper bound)
 ///   std::int64_t total_splits(double d);             Σ min(⌊d·p_t⌋, s_max + 1)
 ///   void prefetch(const std::vector<double>& ds);    a hint: total_splits will be asked for some of these
+///   int prefetch_rounds();                           rounds of bisection whose candidates go to one prefetch
 template <class Sums>
 SplitScale split_scale(Sums& sums, std::int64_t s_max) {
     if (s_max <= 0) return {0.0, 0};
@@ -64,7 +72,7 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
     std::frexp(p_max, &e_max);
 
     // Eq. 3. Σp_t is bounded from above, so Σ⌊D_min·p_t⌋ <= s_max; halving guards the last ulp.
-    double lo = static_cast<double>(s_max) / sums.priority_sum(e_max);
+    double lo = eq3_d_min(s_max, sums.priority_sum(e_max));
     std::int64_t count_lo = sums.total_splits(lo);
     while (count_lo > s_max) {
         lo *= 0.5;
@@ -93,9 +101,9 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
                 hi_exceeds = true;
             }
         }
-        if (block_start < 0 || round - block_start >= kSplitPrefetchRounds) {
+        if (block_start < 0 || round - block_start >= sums.prefetch_rounds()) {
             block_start = round;
-            sums.prefetch(bisection_candidates(lo, hi, kSplitPrefetchRounds));
+            sums.prefetch(bisection_candidates(lo, hi, sums.prefetch_rounds()));
         }
         const double mid = 0.5 * (lo + hi);
         if (!(lo < mid && mid < hi)) break;
