@@ -1,6 +1,8 @@
 """CUDA backend: GPU time of each stage (CUDA events), end-to-end build time, Mtris/s, peak device memory and SAH
 for LBVH, TRBVH (n = 7, 3 rounds, γ = 7 doubled) and TRBVH with 30% pre-splits, on dragon and on dragon tiled
-12 times (translated copies, ≈10.5M triangles). Inputs are already on the GPU (CuPy arrays), as in a renderer.
+12 times (translated copies, ≈10.5M triangles); and TRBVH's build time with pre-splitting (§5, β = 0, 0.1, 0.3,
+0.5, the budgets taking turns) on sponza, sibenik, dragon and the demo scene. Inputs are already on the GPU (CuPy
+arrays), as in a renderer.
 
 Stage times are medians over --repeats builds (at least 10) after --warmup builds; "events" is the GPU time from
 the first stage's start to the end of the trace copy (the arrays ray queries read, the last stage), "wall" the
@@ -14,7 +16,6 @@ Usage: python bench/bench_cuda.py [--repeats 10] [--warmup 3] [--tiles 12]
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 
@@ -64,7 +65,43 @@ def card_name() -> str:
     return name.decode() if isinstance(name, bytes) else str(name)
 
 
-def summary(args, summary_rows, stage_rows, round_rows) -> str:
+SPLIT_SCENES = ["sponza", "sibenik", "dragon", "demo"]
+BUDGETS = [0.0, 0.1, 0.3, 0.5]
+
+
+def presplit_rows(args) -> list[list]:
+    """TRBVH at each pre-split budget, the budgets taking turns build by build: events and pre-split medians."""
+    import cupy
+
+    rows = []
+    for name in SPLIT_SCENES:
+        mesh = load(name)
+        dv, df = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
+        for beta in BUDGETS:
+            for _ in range(args.warmup):
+                trbvh.build(dv, df, device="cuda", builder="trbvh", split_budget=beta)
+        events = {b: [] for b in BUDGETS}
+        presplit = {b: [] for b in BUDGETS}
+        references = {}
+        for _ in range(args.repeats):
+            for beta in BUDGETS:
+                bvh = trbvh.build(dv, df, device="cuda", builder="trbvh", split_budget=beta)
+                st = dict(bvh._native.stage_ms)
+                events[beta].append(sum(st.values()))
+                presplit[beta].append(st.get("presplit", 0.0))
+                references[beta] = bvh.stats["split_references"]
+        base = statistics.median(events[0.0])
+        for beta in BUDGETS:
+            e = statistics.median(events[beta])
+            rows.append([name, f"{beta:.1f}", f"{references[beta]:,}", f"{e:.3f} ({e / base:.2f}x)",
+                         f"{statistics.median(presplit[beta]):.3f}" if beta else "–"])
+            print(rows[-1], flush=True)
+        del dv, df
+        cupy.get_default_memory_pool().free_all_blocks()
+    return rows
+
+
+def summary(args, summary_rows, stage_rows, round_rows, split_rows) -> str:
     return (f"GPU: **{card_name()}** ({trbvh.build_info().get('cuda_runtime_version')} runtime, "
             f"sm_{trbvh.build_info().get('cuda_architectures')}). Median of {args.repeats} builds after "
             f"{args.warmup} warm-ups; inputs already in device memory.\n\n"
@@ -75,6 +112,10 @@ def summary(args, summary_rows, stage_rows, round_rows) -> str:
             + table(["scene", "builder"] + STAGES + ["events total"], stage_rows)
             + ("\n\nThe optimization stage on dragon (GPU ms, median):\n\n"
                + table(["treelet rounds", "optimize ms", "build wall ms", "SAH"], round_rows) if round_rows else "")
+            + ("\n\nTRBVH with pre-splitting (§5): events ms, the median of the builds at each budget (the budgets "
+               "taking turns), against β = 0 (target: at most 1.3x at β = 0.3):\n\n"
+               + table(["scene", "β", "references", "events ms (vs β=0)", "presplit ms"], split_rows)
+               if split_rows else "")
             + "\n\nTargets (H100): TRBVH dragon ≤ 1.5 ms end to end; TRBVH ≥ 800 Mtris/s and LBVH ≥ 3000 Mtris/s at "
               "≈10M triangles; working memory ≤ 112 B/triangle besides the sort's temporaries.")
 
@@ -85,7 +126,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--tiles", type=int, default=12)
     parser.add_argument("--skip-experiments", action="store_true",
-                        help="leave out the treelet-round and occupancy experiments on dragon")
+                        help="leave out the treelet-round experiments on dragon")
     args = parser.parse_args()
     if not trbvh.cuda_available():
         raise SystemExit("bench_cuda: no CUDA device (trbvh.cuda_available() is False)")
@@ -112,8 +153,9 @@ def main() -> None:
         cupy.get_default_memory_pool().free_all_blocks()
         trbvh._core.cuda_release_memory()
 
+    split_rows = presplit_rows(args)
     if args.skip_experiments:
-        write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, []))
+        write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, [], split_rows))
         return
     # Where the optimization's time goes on dragon: each round's share, and the top of the tree alone (a γ
     # that leaves only the few treelets near the root, which one warp after another processes in turn).
@@ -127,18 +169,9 @@ def main() -> None:
         stages, events, wall, _, bvh = measure(dv, df, dict(builder="trbvh", **config), args.repeats, args.warmup)
         round_rows.append([label, f"{stages['optimize']:.3f}", f"{wall:.3f}", f"{bvh.sah_cost():.2f}"])
         print(round_rows[-1], flush=True)
-    os.environ["TRBVH_EXPERIMENT_OCCUPANCY"] = "1"
-    for name, mesh in scenes:
-        vv, ff = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
-        stages, events, wall, _, bvh = measure(vv, ff, dict(builder="trbvh"), args.repeats, args.warmup)
-        round_rows.append([f"EXPERIMENT {name} capped occupancy", f"{stages['optimize']:.3f}", f"{wall:.3f}",
-                           f"{bvh.sah_cost():.2f}"])
-        print(round_rows[-1], flush=True)
-        del vv, ff
-    del os.environ["TRBVH_EXPERIMENT_OCCUPANCY"]
     del dv, df
 
-    write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, round_rows))
+    write_report("cuda", TITLE, summary(args, summary_rows, stage_rows, round_rows, split_rows))
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ if ((BUDGET >= 450)); then
     cp bench/out/gpu_trace.md "$OUT/" 2>/dev/null
     OMP_NUM_THREADS=8 step $((BUDGET - SECONDS - 120)) tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs \
         "${GPU_TESTS[@]}"
-    step 120 bench_cuda python3 bench/bench_cuda.py
+    step 150 bench_cuda python3 bench/bench_cuda.py
     cp bench/out/cuda.md "$OUT/" 2>/dev/null
 else  # short: correctness first, then the build benchmark, then ray throughput with fewer rays
     OMP_NUM_THREADS=8 step 90 tests_gpu python3 -m pytest -q -p no:cacheprovider -rfEs "${GPU_TESTS[@]}"

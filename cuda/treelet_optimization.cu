@@ -1,6 +1,5 @@
 #include <algorithm>
 #include <cstdint>
-#include <cstdlib>
 
 #include "bottom_up_walk.cuh"
 #include "cuda_check.hpp"
@@ -122,14 +121,6 @@ void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_c
     mark_walk_starts<<<blocks_for(internal), kBlockSize, 0, backend_stream()>>>(tree_arrays(tree), min_count, arrivals);
     check_launch("mark_walk_starts");
     const unsigned blocks = blocks_for(internal, kTreeletBlock);
-    if constexpr (N == 7) {
-        if (std::getenv("TRBVH_EXPERIMENT_OCCUPANCY")) {
-            treelet_round<N, 24><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah, schedule,
-                                                                                 arrivals);
-            check_launch("treelet_round");
-            return;
-        }
-    }
     treelet_round<N, treelet_min_blocks(N)><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah,
                                                                                            schedule, arrivals);
     check_launch("treelet_round");
