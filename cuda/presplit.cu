@@ -297,7 +297,7 @@ struct TaskExchange {
     unsigned long long* reserved;  ///< tasks in chunks a giver has taken (a multiple of 32)
     unsigned long long* claimed;   ///< tasks in chunks a taker has taken
     std::int32_t* ready;           ///< per chunk: 1 once its tasks are written
-    std::int32_t* idle;            ///< warps that hold no task and can fetch none
+    std::int32_t* busy;            ///< started warps that hold tasks or may still fetch some
     std::int32_t* waiting;         ///< warps without work waiting for some
 };
 
@@ -309,11 +309,11 @@ constexpr unsigned kFirstSleep = 32, kLongestSleep = 256;
 /// Warps that wait for tasks at most; others end at once (the few that wait take what is handed over).
 constexpr int kMaxWaiting = 64;
 
-/// Fills the empty pool of an idle warp with 32 tasks from the exchange; false when there is nothing to wait
-/// for: every one of the launch's `warps` is idle (only a warp holding tasks can hand some over) and no chunk
-/// is left in the exchange. A warp that gives tasks away does not end while any are left, so it takes back
-/// its own chunks if no other warp does.
-__device__ bool take_tasks(const TaskExchange& x, std::int32_t warps, PoolTask* pool, unsigned lane) {
+/// Fills the empty pool of a warp that is no longer busy with 32 tasks from the exchange; false when there is
+/// nothing to wait for: no busy warp (only one holding tasks can hand some over; a warp that starts later finds
+/// the source used up) and no chunk left in the exchange. A warp that gives tasks away stays busy while it holds
+/// any, and takes back its own chunks if no other warp does.
+__device__ bool take_tasks(const TaskExchange& x, PoolTask* pool, unsigned lane) {
     bool waited = false;
     for (unsigned sleep_ns = kFirstSleep;; sleep_ns = min(2 * sleep_ns, kLongestSleep)) {
         long long chunk = -1;
@@ -328,9 +328,9 @@ __device__ bool take_tasks(const TaskExchange& x, std::int32_t warps, PoolTask* 
                 }
             }
             if (chunk >= 0) {
-                atomicSub(x.idle, 1);
+                atomicAdd(x.busy, 1);
             } else {
-                over = DeviceFlag(*x.idle).load(::cuda::memory_order_relaxed) == warps ||
+                over = DeviceFlag(*x.busy).load(::cuda::memory_order_relaxed) == 0 ||
                        (!waited && DeviceFlag(*x.waiting).load(::cuda::memory_order_relaxed) >= kMaxWaiting);
             }
             if ((chunk >= 0 || over) && waited) atomicSub(x.waiting, 1);
@@ -380,7 +380,8 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
     const MortonGrid grid = morton_grid(*grid_bounds);
     int size = 0;  // the same in every lane
     bool source_left = true;
-    const auto warps = static_cast<std::int32_t>(gridDim.x * kPoolWarps);
+    if (lane == 0) atomicAdd(exchange.busy, 1);
+    __syncwarp();
     while (true) {
         if (size < kWarpWidth && source_left) {
             // Fetch the next 32 inputs; triangles without splits are references already.
@@ -416,8 +417,8 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
             continue;
         }
         if (size == 0) {
-            if (lane == 0) atomicAdd(exchange.idle, 1);
-            if (!take_tasks(exchange, warps, pool, lane)) return;
+            if (lane == 0) atomicSub(exchange.busy, 1);
+            if (!take_tasks(exchange, pool, lane)) return;
             size = kWarpWidth;
             continue;
         }
@@ -482,8 +483,8 @@ __global__ void gather_filled(std::int64_t slots, const std::int32_t* filled, co
     dense_prim[index[i]] = prim[i];
 }
 
-/// Blocks of split_pool that fit on the device at once: a warp that waits for tasks counts on every warp of
-/// the launch having started.
+/// Blocks of split_pool that fit on the device at once: more would start only as these end, with nothing left
+/// for them to fetch.
 unsigned pool_blocks() {
     static const unsigned blocks = [] {
         int device = 0, sms = 0, per_sm = 0;
