@@ -16,6 +16,7 @@
 #include "trbvh/core/split.hpp"
 #include "trbvh/core/split_scale.hpp"
 #include "trbvh/core/warp.hpp"
+#include "unchecked_mesh.cuh"
 
 namespace trbvh::cuda {
 
@@ -24,30 +25,8 @@ namespace {
 /// As on the CPU: no more references than the intermediate tree's int32 node ids can number.
 constexpr std::int64_t kMaxReferences = std::int64_t{1} << 30;
 
-/// The mesh as the pre-split reads it. It runs before the input check's verdict is known, so, as the reference
-/// boxes do (triangle_references.cu), it reads the origin for an index out of range or a coordinate that is NaN
-/// or infinite; the build raises before it uses any result of such a mesh.
-struct MeshPointers {
-    const float* vertices;
-    std::uint32_t num_vertices;
-    const std::uint32_t* faces;
-
-    __device__ Vec3 vertex(std::uint32_t v) const {
-        if (v >= num_vertices) return {0.0f, 0.0f, 0.0f};
-        const float* p = vertices + 3 * static_cast<std::size_t>(v);
-        const Vec3 q{p[0], p[1], p[2]};
-        return isfinite(q.x) && isfinite(q.y) && isfinite(q.z) ? q : Vec3{0.0f, 0.0f, 0.0f};
-    }
-    __device__ void triangle(std::int32_t prim, Vec3& a, Vec3& b, Vec3& c) const {
-        const std::uint32_t* f = faces + 3 * static_cast<std::int64_t>(prim);
-        a = vertex(f[0]);
-        b = vertex(f[1]);
-        c = vertex(f[2]);
-    }
-};
-
 /// p_t of every triangle (Eq. 6), and the largest of them: priorities are >= +0, whose bit patterns order as ints.
-__global__ void priorities(MeshPointers mesh, const std::int32_t* prim, std::int64_t m, const Aabb* grid_bounds,
+__global__ void priorities(UncheckedMesh mesh, const std::int32_t* prim, std::int64_t m, const Aabb* grid_bounds,
                            float* priority, int* max_bits) {
     const std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x;
     int bits = 0;
@@ -371,7 +350,7 @@ __device__ void give_tasks(const TaskExchange& x, PoolTask* pool, int size, unsi
 
 /// §5.1's per-warp pool of split tasks in shared memory.
 __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
-    split_pool(MeshPointers mesh, const Aabb* grid_bounds, TaskSource src, unsigned long long* next, SplitOutput out,
+    split_pool(UncheckedMesh mesh, const Aabb* grid_bounds, TaskSource src, unsigned long long* next, SplitOutput out,
                TaskExchange exchange) {
     __shared__ PoolTask pools[kPoolWarps][kPoolCapacity];
     PoolTask* pool = pools[threadIdx.x / kWarpWidth];
@@ -509,9 +488,7 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     const std::int64_t s_max = static_cast<std::int64_t>(budget);
     if (s_max <= 0) return triangles;
     cudaStream_t s = backend_stream();
-    const MeshPointers mesh_ptrs{
-        mesh.vertices, static_cast<std::uint32_t>(mesh.num_vertices < UINT32_MAX ? mesh.num_vertices : UINT32_MAX),
-        mesh.faces};
+    const UncheckedMesh unchecked = UncheckedMesh::of(mesh);
 
     // §5.2: the priorities over the grid the LBVH of the unsplit triangles would use.
     DeviceBuffer<Aabb> grid_bounds = centroid_bounds(triangles);
@@ -520,7 +497,7 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
     DeviceBuffer<unsigned long long> counters(4, "split counters");
     check(cudaMemsetAsync(counters.data(), 0, counters.bytes(), s), "split counters");
     int* max_bits = reinterpret_cast<int*>(counters.data());
-    priorities<<<blocks_for(m), kBlockSize, 0, s>>>(mesh_ptrs, triangles.prim.data(), m, grid_bounds.data(),
+    priorities<<<blocks_for(m), kBlockSize, 0, s>>>(unchecked, triangles.prim.data(), m, grid_bounds.data(),
                                                     priority.data(), max_bits);
     check_launch("split priorities");
     DevicePrioritySums sums(priority.data(), m, s_max, max_bits);
@@ -567,7 +544,7 @@ DeviceReferences presplit(const DeviceMeshView& mesh, DeviceReferences triangles
                                     reinterpret_cast<std::int32_t*>(x + 2 * kLine),
                                     reinterpret_cast<std::int32_t*>(x + 3 * kLine)};
         split_pool<<<pool_blocks(), kPoolWarps * kWarpWidth, 0, s>>>(
-            mesh_ptrs, grid_bounds.data(), src, next,
+            unchecked, grid_bounds.data(), src, next,
             {out.box.data(), out.prim.data(), filled.data(), overflow_next.data(), s_max, overflow_count, unused},
             exchange);
         check_launch("split_pool");

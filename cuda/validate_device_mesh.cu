@@ -6,6 +6,7 @@
 #include "device_address.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
+#include "trbvh/mesh.hpp"
 #include "validate_device_mesh.cuh"
 
 namespace trbvh::cuda {
@@ -38,9 +39,9 @@ void copy_row(T* dst, const T* src, Row row) {
 }  // namespace
 
 InputCheck::InputCheck(const DeviceMeshView& mesh) : mesh_(mesh) {
-    if (mesh.num_faces > 0 && mesh.num_faces >= static_cast<std::size_t>(INT32_MAX / 2))
+    if (mesh.num_faces > kMaxTriangles)
         throw std::invalid_argument("faces: " + std::to_string(mesh.num_faces) +
-                                    " triangles exceed the supported maximum of " + std::to_string(INT32_MAX / 2 - 1));
+                                    " triangles exceed the supported maximum of " + std::to_string(kMaxTriangles));
     require_device_readable(mesh.vertices, mesh.num_vertices, "vertices");
     require_device_readable(mesh.faces, mesh.num_faces, "faces");
     Row* result = reinterpret_cast<Row*>(pinned_words() + kPinnedInputCheck);
