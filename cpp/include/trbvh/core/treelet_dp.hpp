@@ -86,26 +86,39 @@ TRBVH_HD void finish_subset(Scratch& sc, const SahParams& sah, std::uint32_t s, 
     sc.partition[s] = static_cast<std::uint8_t>(p);
 }
 
+/// Keeps candidate p of cost c if it is strictly cheaper than the best so far (the lowest p on ties, as
+/// candidates come in increasing order).
+TRBVH_HD void keep_if_cheaper(float c, std::uint32_t p, float& best, std::uint32_t& best_p) {
+    if (c < best) {
+        best = c;
+        best_p = p;
+    }
+}
+
 /// Lines 14–17 of Alg. 2 with Alg. 3's enumeration: the partition p of s whose internal node costs least,
 /// the lowest p on ties, and that cost in `best`. c_opt(p) reads the optimal cost of subset p.
 /// The running minimum starts at the saturation bound with the first partition, and each cost is compared
 /// before its saturation: a float is either at most that bound or +inf (or NaN), so while best is at most
 /// the bound, c < best exactly when saturated_cost(c) < best, and an update only ever stores a finite c.
 /// The pick and the cost are those of comparing saturated costs from +inf, without the saturation in the loop.
+/// After the first partition the 2^|δ| − 2 others come two at a time, both costs read before either is
+/// compared, so that the two pairs of reads overlap (a lone warp waits on one read's latency, not two);
+/// the comparisons keep their order, so the pick is the same.
 template <class CostOf>
 TRBVH_HD std::uint32_t best_partition(const SahParams& sah, std::uint32_t s, float area, CostOf c_opt, float& best) {
     const std::uint32_t delta = (s - 1) & s;
     std::uint32_t p = (0u - delta) & s;
     std::uint32_t best_p = p;
     best = kMaxSubtreeCost;
-    do {
-        const float c = unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
-        if (c < best) {
-            best = c;
-            best_p = p;
-        }
-        p = (p - delta) & s;
-    } while (p != 0);
+    keep_if_cheaper(unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p)), p, best, best_p);
+    for (p = (p - delta) & s; p != 0;) {
+        const std::uint32_t q = (p - delta) & s;
+        const float cp = unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
+        const float cq = unsaturated_internal_cost(sah, area, c_opt(q), c_opt(s ^ q));
+        keep_if_cheaper(cp, p, best, best_p);
+        keep_if_cheaper(cq, q, best, best_p);
+        p = (q - delta) & s;
+    }
     return best_p;
 }
 
@@ -151,13 +164,16 @@ TRBVH_HD void best_partition_in_range(const Scratch& sc, const SahParams& sah, s
     best = kMaxSubtreeCost;
     best_p = first_partition(s);
     std::uint32_t p = first;
-    for (std::uint32_t x = x_begin; x < x_end; ++x, p = (p - delta) & s) {
-        const float c = unsaturated_internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]);
-        if (c < best) {
-            best = c;
-            best_p = p;
-        }
+    std::uint32_t x = x_begin;
+    for (; x + 1 < x_end; x += 2) {  // two candidates at a time, as in best_partition()
+        const std::uint32_t q = (p - delta) & s;
+        const float cp = unsaturated_internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]);
+        const float cq = unsaturated_internal_cost(sah, area, sc.cost[q], sc.cost[s ^ q]);
+        keep_if_cheaper(cp, p, best, best_p);
+        keep_if_cheaper(cq, q, best, best_p);
+        p = (q - delta) & s;
     }
+    if (x < x_end) keep_if_cheaper(unsaturated_internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]), p, best, best_p);
 }
 
 /// The DP on one thread. Leaves' boxes, costs C(L_i) and counts N(L_i) in arrays of n (2 … 8).
