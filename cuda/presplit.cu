@@ -63,16 +63,28 @@ struct Candidates {
 };
 
 constexpr int kTotalsBlock = 256;   ///< threads of a block, shared out evenly among the candidates
-constexpr int kTotalsChunk = 1024;  ///< priorities a block stages in shared memory at a time
+constexpr int kTotalsChunk = 1024;  ///< the most priorities a block stages in shared memory at a time
+/// Blocks a pass of split_totals aims at: with 63 candidates a block's threads take each kept priority in
+/// groups of 4, so a small mesh goes over more blocks with smaller chunks rather than a few long loops.
+constexpr std::int64_t kTotalsBlocksWanted = 512;
+
+/// The priorities a block of split_totals stages at a time for m of them: a multiple of kTotalsBlock, at most
+/// kTotalsChunk, small enough to give kTotalsBlocksWanted blocks where m allows.
+int totals_chunk(std::int64_t m) {
+    const std::int64_t per_block = (m + kTotalsBlocksWanted - 1) / kTotalsBlocksWanted;
+    const std::int64_t rounded = (per_block + kTotalsBlock - 1) / kTotalsBlock * kTotalsBlock;
+    return static_cast<int>(rounded < kTotalsBlock ? kTotalsBlock : (rounded > kTotalsChunk ? kTotalsChunk : rounded));
+}
 
 /// Σ min(⌊D·p_t⌋, cap) for every candidate D at once. A block stages a chunk of priorities, keeping only those
 /// that the largest D splits at all (D·p_t >= 1; products round monotonically, so no smaller D splits the
 /// others), and the threads of one candidate (a block's threads over the candidate count rounded up to a
 /// power of two) go through them together. Integer sums: the order in which the kept priorities land is free.
-/// The candidates are `given`, or those in device memory at `found` if it is not null.
+/// The candidates are `given`, or those in device memory at `found` if it is not null. `chunk_size`: see
+/// totals_chunk().
 __global__ void __launch_bounds__(kTotalsBlock)
-    split_totals(const float* priority, std::int64_t m, Candidates given, const Candidates* found, std::int64_t cap,
-                 unsigned long long* out) {
+    split_totals(const float* priority, std::int64_t m, int chunk_size, Candidates given, const Candidates* found,
+                 std::int64_t cap, unsigned long long* out) {
     __shared__ float chunk[kTotalsChunk];
     __shared__ int kept;
     __shared__ unsigned long long block_sum[kMaxCandidates];
@@ -84,12 +96,12 @@ __global__ void __launch_bounds__(kTotalsBlock)
     if (threadIdx.x < kMaxCandidates) block_sum[threadIdx.x] = 0;
     const double d = j < n ? (found ? found->d[j] : given.d[j]) : 0.0;
     unsigned long long sum = 0;
-    for (std::int64_t base = blockIdx.x * static_cast<std::int64_t>(kTotalsChunk); base < m;
-         base += static_cast<std::int64_t>(gridDim.x) * kTotalsChunk) {
+    for (std::int64_t base = blockIdx.x * static_cast<std::int64_t>(chunk_size); base < m;
+         base += static_cast<std::int64_t>(gridDim.x) * chunk_size) {
         __syncthreads();
         if (threadIdx.x == 0) kept = 0;
         __syncthreads();
-        for (int k = static_cast<int>(threadIdx.x); k < kTotalsChunk; k += kTotalsBlock) {
+        for (int k = static_cast<int>(threadIdx.x); k < chunk_size; k += kTotalsBlock) {
             const float p = base + k < m ? priority[base + k] : 0.0f;
             const bool splits = !(d_max * static_cast<double>(p) < 1.0);  // a NaN is kept, as split_count counts it
             const std::uint32_t votes = __ballot_sync(0xffffffffu, splits);
@@ -111,17 +123,55 @@ __global__ void __launch_bounds__(kTotalsBlock)
         atomicAdd(&out[threadIdx.x], block_sum[threadIdx.x]);
 }
 
+/// Where the first search sync finds its values among the u64 words of the sums' buffer.
+enum ReportWord {
+    kFixedSum = 0,      ///< Σp_t in fixed point
+    kDMinSplits = 1,    ///< Σ min(⌊D_min·p_t⌋, s_max + 1)
+    kMaxBits = 2,       ///< the largest priority's bits
+    kDMin = 3,          ///< D_min's bits, 0 for none
+    kBlockCount = 4,    ///< how many candidates the first block of bisection rounds has
+    kBlockSplits = 5,   ///< their sums, kMaxCandidates words
+    kBlockValues = kBlockSplits + kMaxCandidates,  ///< their values' bits
+    kReportWords = kBlockValues + kMaxCandidates
+};
+static_assert(kPinnedPresplit + kReportWords <= kPinnedWords, "the report fits the pre-split's pinned words");
+static_assert((1 << kMaxCandidateRounds) - 1 <= kMaxCandidates, "a block of bisection rounds fits Candidates");
+
 /// Eq. 3's D_min from the maximum and the fixed-point Σp_t, as split_scale finds it, so that its sum can be
-/// taken before the host has seen Σp_t; no candidate when no priority is positive.
-__global__ void eq3_candidate(const int* max_bits, const unsigned long long* fixed_sum, std::int64_t s_max,
-                              Candidates* c) {
+/// taken before the host has seen Σp_t; no candidate when no priority is positive. Reports the maximum and D_min.
+__global__ void eq3_candidate(const int* max_bits, std::int64_t s_max, Candidates* c, unsigned long long* report) {
     const float p_max = __int_as_float(*max_bits);
+    report[kMaxBits] = static_cast<unsigned int>(*max_bits);
+    report[kDMin] = 0;
     c->n = 0;
     if (!(p_max > 0.0f)) return;
     int e_max;
     frexpf(p_max, &e_max);
-    c->d[0] = c->d_max = eq3_d_min(s_max, priority_sum_of_fixed_point(*fixed_sum, e_max));
+    c->d[0] = c->d_max = eq3_d_min(s_max, priority_sum_of_fixed_point(report[kFixedSum], e_max));
     c->n = 1;
+    report[kDMin] = static_cast<unsigned long long>(__double_as_longlong(c->d[0]));
+}
+
+/// The candidates split_scale hands to prefetch first, once D_min's sum is known: Eq. 4's D_max and the
+/// bisection of [D_min, D_max] over `rounds` rounds, as split_scale computes them (the same functions, IEEE
+/// double arithmetic without contractions). None when split_scale would not bisect from D_min (it gives too
+/// many splits, or exactly s_max). Reports them, so that the host pairs each sum with its value.
+__global__ void first_bisection_block(const Candidates* d_min, std::int64_t s_max, int rounds, Candidates* c,
+                                      unsigned long long* report) {
+    const std::int64_t count = static_cast<std::int64_t>(report[kDMinSplits]);
+    c->n = 0;
+    c->d_max = 0.0;
+    report[kBlockCount] = 0;
+    if (d_min->n != 1 || count >= s_max) return;
+    const double lo = d_min->d[0];
+    const double hi = eq4_d_max(lo, count, s_max, __int_as_float(static_cast<int>(report[kMaxBits])));
+    const int n = bisection_candidates(lo, hi, rounds, c->d);
+    for (int k = 0; k < n; ++k) {
+        c->d_max = c->d[k] > c->d_max ? c->d[k] : c->d_max;
+        report[kBlockValues + k] = static_cast<unsigned long long>(__double_as_longlong(c->d[k]));
+    }
+    c->n = n;
+    report[kBlockCount] = static_cast<unsigned long long>(n);
 }
 
 unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
@@ -133,45 +183,45 @@ unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
 /// larger ones kSplitPrefetchRounds at a time.
 constexpr std::int64_t kOnePassSearchMax = std::int64_t{1} << 21;
 
-/// The sums split_scale (core/split_scale.hpp) asks for, on the GPU. The maximum comes with the priorities,
-/// and Σp_t and the sum for Eq. 3's D_min follow it without a trip to the host; the sums of a block of
-/// bisection rounds, which split_scale hands over in advance, are taken in one pass and kept for it to ask.
+/// The sums split_scale (core/split_scale.hpp) asks for, on the GPU. The maximum comes with the priorities;
+/// Σp_t, the sum for Eq. 3's D_min and the sums of the first block of bisection rounds (its candidates found
+/// on the GPU from D_min's sum) follow it without a trip to the host, so the host waits once for all of them.
+/// The sums of later blocks, which split_scale hands over in advance, are taken in one pass and kept for it to ask.
 class DevicePrioritySums {
 public:
     DevicePrioritySums(const float* priority, std::int64_t m, std::int64_t s_max, const int* max_bits)
-        : priority_(priority), m_(m), s_max_(s_max), max_bits_(max_bits), result_(kMaxCandidates, "split sums"),
-          d_min_(1, "split candidate") {}
+        : priority_(priority), m_(m), s_max_(s_max), max_bits_(max_bits), result_(kReportWords, "split sums"),
+          candidates_(2, "split candidates") {}
 
     float max_priority() {
         cudaStream_t s = backend_stream();
-        check(cudaMemsetAsync(result_.data(), 0, 2 * sizeof(unsigned long long), s), "split sums");
+        unsigned long long* report = result_.data();
+        check(cudaMemsetAsync(report, 0, result_.bytes(), s), "split sums");
         fixed_point_sum<<<reduction_blocks(m_, kBlockSize), kBlockSize, 0, s>>>(priority_, m_, max_bits_,
-                                                                                 result_.data());
+                                                                                 report + kFixedSum);
         check_launch("fixed_point_sum");
-        eq3_candidate<<<1, 1, 0, s>>>(max_bits_, result_.data(), s_max_, d_min_.data());
+        eq3_candidate<<<1, 1, 0, s>>>(max_bits_, s_max_, candidates_.data(), report);
         check_launch("eq3_candidate");
-        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, Candidates{},
-                                                                                  d_min_.data(), s_max_ + 1,
-                                                                                  result_.data() + 1);
+        split_totals<<<reduction_blocks(m_, chunk_), kTotalsBlock, 0, s>>>(
+            priority_, m_, chunk_, Candidates{}, candidates_.data(), s_max_ + 1, report + kDMinSplits);
+        check_launch("split_totals");
+        first_bisection_block<<<1, 1, 0, s>>>(candidates_.data(), s_max_, prefetch_rounds(), candidates_.data() + 1,
+                                              report);
+        check_launch("first_bisection_block");
+        split_totals<<<reduction_blocks(m_, chunk_), kTotalsBlock, 0, s>>>(
+            priority_, m_, chunk_, Candidates{}, candidates_.data() + 1, s_max_ + 1, report + kBlockSplits);
         check_launch("split_totals");
         std::uint64_t* words = pinned_words() + kPinnedPresplit;
-        check(cudaMemcpyAsync(words, max_bits_, sizeof(int), cudaMemcpyDeviceToHost, s), "reading a split sum");
-        check(cudaMemcpyAsync(words + 1, result_.data(), 2 * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
-              "reading a split sum");
-        check(cudaMemcpyAsync(words + 3, &d_min_.data()->d[0], sizeof(double), cudaMemcpyDeviceToHost, s),
-              "reading a split sum");
-        check(cudaMemcpyAsync(words + 4, &d_min_.data()->n, sizeof(int), cudaMemcpyDeviceToHost, s),
-              "reading a split sum");
+        check(cudaMemcpyAsync(words, report, result_.bytes(), cudaMemcpyDeviceToHost, s), "reading a split sum");
         synchronize("reading a split sum");
         float p_max;
-        std::memcpy(&p_max, words, sizeof(p_max));
-        fixed_sum_ = words[1];
+        const auto p_max_bits = static_cast<std::uint32_t>(words[kMaxBits]);
+        std::memcpy(&p_max, &p_max_bits, sizeof(p_max));
+        fixed_sum_ = words[kFixedSum];
         known_.clear();
-        if (static_cast<int>(words[4] & 0xffffffffu) == 1) {
-            double d_min;
-            std::memcpy(&d_min, words + 3, sizeof(d_min));
-            known_.emplace_back(d_min, static_cast<std::int64_t>(words[2]));
-        }
+        if (p_max > 0.0f) known_.emplace_back(as_double(words[kDMin]), static_cast<std::int64_t>(words[kDMinSplits]));
+        for (std::uint64_t k = 0; k < words[kBlockCount]; ++k)
+            known_.emplace_back(as_double(words[kBlockValues + k]), static_cast<std::int64_t>(words[kBlockSplits + k]));
         return p_max;
     }
 
@@ -186,13 +236,27 @@ public:
         return take({d}).front();
     }
 
+    /// Takes the sums of `ds` in one pass, unless they are known already (the first block is).
     void prefetch(const std::vector<double>& ds) {
+        bool all_known = true;
+        for (double d : ds) {
+            bool found = false;
+            for (const auto& entry : known_) found = found || entry.first == d;
+            all_known = all_known && found;
+        }
+        if (all_known) return;
         const std::vector<std::int64_t> counts = take(ds);
         known_.clear();
         for (std::size_t k = 0; k < counts.size(); ++k) known_.emplace_back(ds[k], counts[k]);
     }
 
 private:
+    static double as_double(std::uint64_t bits) {
+        double d;
+        std::memcpy(&d, &bits, sizeof d);
+        return d;
+    }
+
     std::vector<std::int64_t> take(const std::vector<double>& ds) {
         if (ds.empty()) return {};
         Candidates c{};
@@ -204,8 +268,8 @@ private:
         }
         cudaStream_t s = backend_stream();
         check(cudaMemsetAsync(result_.data(), 0, result_.bytes(), s), "split sums");
-        split_totals<<<reduction_blocks(m_, kTotalsChunk), kTotalsBlock, 0, s>>>(priority_, m_, c, nullptr,
-                                                                                  s_max_ + 1, result_.data());
+        split_totals<<<reduction_blocks(m_, chunk_), kTotalsBlock, 0, s>>>(priority_, m_, chunk_, c, nullptr,
+                                                                            s_max_ + 1, result_.data());
         check_launch("split_totals");
         std::uint64_t* words = pinned_words() + kPinnedPresplit + 2;
         check(cudaMemcpyAsync(words, result_.data(), c.n * sizeof(unsigned long long), cudaMemcpyDeviceToHost, s),
@@ -216,9 +280,10 @@ private:
 
     const float* priority_;
     std::int64_t m_, s_max_;
+    int chunk_ = totals_chunk(m_);
     const int* max_bits_;
     DeviceBuffer<unsigned long long> result_;
-    DeviceBuffer<Candidates> d_min_;
+    DeviceBuffer<Candidates> candidates_;  ///< D_min, then the first block of bisection rounds
     unsigned long long fixed_sum_ = 0;
     std::vector<std::pair<double, std::int64_t>> known_;
 };

@@ -16,7 +16,7 @@ void synchronize(const char* what);
 
 /// Pinned host words of the calling thread, for device values copied down without waiting; they hold
 /// the values after the next synchronize. Each user owns a fixed slot.
-enum PinnedSlot { kPinnedInputCheck = 0, kPinnedCollapse = 2, kPinnedPresplit = 4, kPinnedWords = 4 + 2 + 64 };
+enum PinnedSlot { kPinnedInputCheck = 0, kPinnedCollapse = 2, kPinnedPresplit = 4, kPinnedWords = 4 + 140 };
 std::uint64_t* pinned_words();
 
 }  // namespace trbvh::cuda

@@ -26,28 +26,53 @@ TRBVH_HD double eq3_d_min(std::int64_t s_max, double priority_sum) {
     return static_cast<double>(s_max) / priority_sum;
 }
 
+/// The most rounds whose candidates bisection_candidates() can give at once (2^6 − 1 = 63 values).
+constexpr int kMaxCandidateRounds = 6;
+
 /// The values of D that `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
 /// breadth-first order: entry k's interval is split at its midpoint, entry 2k + 1 takes the lower half (the
 /// midpoint gave too many splits), entry 2k + 2 the upper one. Midpoints that do not fall strictly inside
-/// their interval, where the bisection stops, are left out.
-inline std::vector<double> bisection_candidates(double lo, double hi, int rounds) {
-    struct Interval {
-        double lo, hi;
-    };
-    std::vector<Interval> level{{lo, hi}};
-    std::vector<double> out;
-    for (int r = 0; r < rounds; ++r) {
-        std::vector<Interval> next;
-        for (const Interval& i : level) {
-            const double mid = 0.5 * (i.lo + i.hi);
-            if (!(i.lo < mid && mid < i.hi)) continue;
-            out.push_back(mid);
-            next.push_back({i.lo, mid});
-            next.push_back({mid, i.hi});
+/// their interval, where the bisection stops, are left out. Writes them to `out` (room for 2^rounds − 1,
+/// rounds at most kMaxCandidateRounds) and returns how many.
+TRBVH_HD int bisection_candidates(double lo, double hi, int rounds, double* out) {
+    constexpr int kWidest = 1 << (kMaxCandidateRounds - 1);  // intervals of the last round
+    double level_lo[kWidest], level_hi[kWidest];
+    int width = 1, count = 0;
+    level_lo[0] = lo;
+    level_hi[0] = hi;
+    for (int r = 0; r < rounds && r < kMaxCandidateRounds; ++r) {
+        double next_lo[kWidest], next_hi[kWidest];
+        int next = 0;
+        for (int k = 0; k < width; ++k) {
+            const double mid = 0.5 * (level_lo[k] + level_hi[k]);
+            if (!(level_lo[k] < mid && mid < level_hi[k])) continue;
+            out[count++] = mid;
+            if (next + 2 <= kWidest) {
+                next_lo[next] = level_lo[k];
+                next_hi[next++] = mid;
+                next_lo[next] = mid;
+                next_hi[next++] = level_hi[k];
+            }
         }
-        level.swap(next);
+        for (int k = 0; k < next; ++k) {
+            level_lo[k] = next_lo[k];
+            level_hi[k] = next_hi[k];
+        }
+        width = next;
     }
-    return out;
+    return count;
+}
+
+inline std::vector<double> bisection_candidates(double lo, double hi, int rounds) {
+    double out[(1 << kMaxCandidateRounds) - 1];
+    return std::vector<double>(out, out + bisection_candidates(lo, hi, rounds, out));
+}
+
+/// Eq. 4: D_max = D_min · s_max / Σ⌊D_min·p_t⌋; when D_min gives no split at all, the D at which the top
+/// priority alone exceeds s_max.
+TRBVH_HD double eq4_d_max(double d_min, std::int64_t count_at_d_min, std::int64_t s_max, float p_max) {
+    return count_at_d_min > 0 ? d_min * static_cast<double>(s_max) / static_cast<double>(count_at_d_min)
+                              : static_cast<double>(s_max + 1) / static_cast<double>(p_max);
 }
 
 /// D and the splits Σ min(⌊D·p_t⌋, s_max + 1) it gives.
@@ -78,9 +103,7 @@ SplitScale split_scale(Sums& sums, std::int64_t s_max) {
         lo *= 0.5;
         count_lo = sums.total_splits(lo);
     }
-    // Eq. 4; when D_min gives no split at all, the D at which the top priority alone exceeds s_max.
-    double hi = count_lo > 0 ? lo * static_cast<double>(s_max) / static_cast<double>(count_lo)
-                             : static_cast<double>(s_max + 1) / static_cast<double>(p_max);
+    double hi = eq4_d_max(lo, count_lo, s_max, p_max);
 
     constexpr int kMaxRounds = 64;
     const std::int64_t target = s_max - s_max / 100;
