@@ -116,8 +116,11 @@ __global__ void __launch_bounds__(kTotalsBlock)
             for (int k = group; k < kept; k += groups)
                 sum += static_cast<unsigned long long>(split_count(d, chunk[k], cap));
     }
+    // Threads of one candidate within a warp first sum in registers (lanes apart by multiples of `lanes`), so
+    // that a candidate's shared sum takes an atomic per warp, not per thread.
+    for (int offset = 16; offset >= lanes; offset /= 2) sum += __shfl_xor_sync(0xffffffffu, sum, offset);
     __syncthreads();
-    if (j < n && sum != 0) atomicAdd(&block_sum[j], sum);
+    if (j < n && sum != 0 && (static_cast<int>(threadIdx.x) & 31) < lanes) atomicAdd(&block_sum[j], sum);
     __syncthreads();
     if (static_cast<int>(threadIdx.x) < n && block_sum[threadIdx.x] != 0)
         atomicAdd(&out[threadIdx.x], block_sum[threadIdx.x]);
@@ -135,7 +138,7 @@ enum ReportWord {
     kReportWords = kBlockValues + kMaxCandidates
 };
 static_assert(kPinnedPresplit + kReportWords <= kPinnedWords, "the report fits the pre-split's pinned words");
-static_assert((1 << kMaxCandidateRounds) - 1 <= kMaxCandidates, "a block of bisection rounds fits Candidates");
+static_assert((1 << kSplitBisectionRounds) - 1 <= kMaxCandidates, "a block of bisection rounds fits Candidates");
 
 /// Eq. 3's D_min from the maximum and the fixed-point Σp_t, as split_scale finds it, so that its sum can be
 /// taken before the host has seen Σp_t; no candidate when no priority is positive. Reports the maximum and D_min.
@@ -153,25 +156,30 @@ __global__ void eq3_candidate(const int* max_bits, std::int64_t s_max, Candidate
 }
 
 /// The candidates split_scale hands to prefetch first, once D_min's sum is known: Eq. 4's D_max and the
-/// bisection of [D_min, D_max] over `rounds` rounds, as split_scale computes them (the same functions, IEEE
-/// double arithmetic without contractions). None when split_scale would not bisect from D_min (it gives too
-/// many splits, or exactly s_max). Reports them, so that the host pairs each sum with its value.
+/// entries of `rounds` rounds of bisection of [D_min, D_max], one thread each, as split_scale computes them (the
+/// same functions, IEEE double arithmetic without contractions). Entries the bisection never tries are taken
+/// too: each is a value of D like any other, and its sum is its own. None when split_scale would not bisect
+/// from D_min (it gives too many splits, or exactly s_max). Reports them, so that the host pairs each sum with
+/// its value. One block of at least 2^rounds − 1 threads.
 __global__ void first_bisection_block(const Candidates* d_min, std::int64_t s_max, int rounds, Candidates* c,
                                       unsigned long long* report) {
     const std::int64_t count = static_cast<std::int64_t>(report[kDMinSplits]);
-    c->n = 0;
-    c->d_max = 0.0;
-    report[kBlockCount] = 0;
-    if (d_min->n != 1 || count >= s_max) return;
+    const bool bisects = d_min->n == 1 && count < s_max;
+    const int n = bisects ? (1 << rounds) - 1 : 0;
     const double lo = d_min->d[0];
-    const double hi = eq4_d_max(lo, count, s_max, __int_as_float(static_cast<int>(report[kMaxBits])));
-    const int n = bisection_candidates(lo, hi, rounds, c->d);
-    for (int k = 0; k < n; ++k) {
-        c->d_max = c->d[k] > c->d_max ? c->d[k] : c->d_max;
-        report[kBlockValues + k] = static_cast<unsigned long long>(__double_as_longlong(c->d[k]));
+    const double hi = bisects ? eq4_d_max(lo, count, s_max, __int_as_float(static_cast<int>(report[kMaxBits]))) : 0.0;
+    const int k = static_cast<int>(threadIdx.x);
+    if (k < n) {
+        double value;
+        bisection_candidate(lo, hi, static_cast<std::uint32_t>(k), value);
+        c->d[k] = value;
+        report[kBlockValues + k] = static_cast<unsigned long long>(__double_as_longlong(value));
     }
-    c->n = n;
-    report[kBlockCount] = static_cast<unsigned long long>(n);
+    if (k == 0) {
+        c->n = n;
+        c->d_max = hi;  // every entry lies in [D_min, D_max]
+        report[kBlockCount] = static_cast<unsigned long long>(n);
+    }
 }
 
 unsigned reduction_blocks(std::int64_t m, std::int64_t per_block) {
@@ -205,8 +213,8 @@ public:
         split_totals<<<reduction_blocks(m_, chunk_), kTotalsBlock, 0, s>>>(
             priority_, m_, chunk_, Candidates{}, candidates_.data(), s_max_ + 1, report + kDMinSplits);
         check_launch("split_totals");
-        first_bisection_block<<<1, 1, 0, s>>>(candidates_.data(), s_max_, prefetch_rounds(), candidates_.data() + 1,
-                                              report);
+        first_bisection_block<<<1, kMaxCandidates, 0, s>>>(candidates_.data(), s_max_, prefetch_rounds(),
+                                                           candidates_.data() + 1, report);
         check_launch("first_bisection_block");
         split_totals<<<reduction_blocks(m_, chunk_), kTotalsBlock, 0, s>>>(
             priority_, m_, chunk_, Candidates{}, candidates_.data() + 1, s_max_ + 1, report + kBlockSplits);

@@ -26,46 +26,37 @@ TRBVH_HD double eq3_d_min(std::int64_t s_max, double priority_sum) {
     return static_cast<double>(s_max) / priority_sum;
 }
 
-/// The most rounds whose candidates bisection_candidates() can give at once (2^6 − 1 = 63 values).
-constexpr int kMaxCandidateRounds = 6;
-
-/// The values of D that `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
+/// Entry k of the values `rounds` rounds of bisection from [lo, hi] can try, as a complete binary tree in
 /// breadth-first order: entry k's interval is split at its midpoint, entry 2k + 1 takes the lower half (the
-/// midpoint gave too many splits), entry 2k + 2 the upper one. Midpoints that do not fall strictly inside
-/// their interval, where the bisection stops, are left out. Writes them to `out` (room for 2^rounds − 1,
-/// rounds at most kMaxCandidateRounds) and returns how many.
-TRBVH_HD int bisection_candidates(double lo, double hi, int rounds, double* out) {
-    constexpr int kWidest = 1 << (kMaxCandidateRounds - 1);  // intervals of the last round
-    double level_lo[kWidest], level_hi[kWidest];
-    int width = 1, count = 0;
-    level_lo[0] = lo;
-    level_hi[0] = hi;
-    for (int r = 0; r < rounds && r < kMaxCandidateRounds; ++r) {
-        double next_lo[kWidest], next_hi[kWidest];
-        int next = 0;
-        for (int k = 0; k < width; ++k) {
-            const double mid = 0.5 * (level_lo[k] + level_hi[k]);
-            if (!(level_lo[k] < mid && mid < level_hi[k])) continue;
-            out[count++] = mid;
-            if (next + 2 <= kWidest) {
-                next_lo[next] = level_lo[k];
-                next_hi[next++] = mid;
-                next_lo[next] = mid;
-                next_hi[next++] = level_hi[k];
-            }
+/// midpoint gave too many splits), entry 2k + 2 the upper one. Walks down from [lo, hi] to entry k and puts
+/// its midpoint in `value`; false when a midpoint on the way, its own included, does not fall strictly inside
+/// its interval, where the bisection stops (`value` is then a value of D that the bisection never tries).
+TRBVH_HD bool bisection_candidate(double lo, double hi, std::uint32_t k, double& value) {
+    const std::uint32_t node = k + 1;  // 1-based: the bits below the leading one lead from the root, 1 = upper
+    bool inside = true;
+    for (int level = 30 - clz32(node);; --level) {
+        const double mid = 0.5 * (lo + hi);
+        inside = inside && lo < mid && mid < hi;
+        if (level < 0) {
+            value = mid;
+            return inside;
         }
-        for (int k = 0; k < next; ++k) {
-            level_lo[k] = next_lo[k];
-            level_hi[k] = next_hi[k];
-        }
-        width = next;
+        if ((node >> level) & 1u)
+            lo = mid;
+        else
+            hi = mid;
     }
-    return count;
 }
 
+/// The values bisection_candidate() gives for the 2^rounds − 1 entries, in order, those the bisection never
+/// tries left out.
 inline std::vector<double> bisection_candidates(double lo, double hi, int rounds) {
-    double out[(1 << kMaxCandidateRounds) - 1];
-    return std::vector<double>(out, out + bisection_candidates(lo, hi, rounds, out));
+    std::vector<double> out;
+    for (std::uint32_t k = 0; k + 1 < (1u << rounds); ++k) {
+        double value;
+        if (bisection_candidate(lo, hi, k, value)) out.push_back(value);
+    }
+    return out;
 }
 
 /// Eq. 4: D_max = D_min · s_max / Σ⌊D_min·p_t⌋; when D_min gives no split at all, the D at which the top
