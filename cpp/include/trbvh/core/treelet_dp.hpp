@@ -95,15 +95,28 @@ TRBVH_HD void keep_if_cheaper(float c, std::uint32_t p, float& best, std::uint32
     }
 }
 
+/// Partitions p and its successor q = (p − δ) & s of Alg. 3's enumeration: both costs are read before either is
+/// compared, so that a warp waits on one round of shared-memory reads for two candidates (a lone warp near the
+/// root waits on every one); the comparisons keep their order, so the pick is that of one at a time. Returns
+/// the partition after q.
+template <class CostOf>
+TRBVH_HD std::uint32_t consider_two_partitions(const SahParams& sah, std::uint32_t s, std::uint32_t delta, float area,
+                                               CostOf c_opt, std::uint32_t p, float& best, std::uint32_t& best_p) {
+    const std::uint32_t q = (p - delta) & s;
+    const float cp = unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
+    const float cq = unsaturated_internal_cost(sah, area, c_opt(q), c_opt(s ^ q));
+    keep_if_cheaper(cp, p, best, best_p);
+    keep_if_cheaper(cq, q, best, best_p);
+    return (q - delta) & s;
+}
+
 /// Lines 14–17 of Alg. 2 with Alg. 3's enumeration: the partition p of s whose internal node costs least,
 /// the lowest p on ties, and that cost in `best`. c_opt(p) reads the optimal cost of subset p.
 /// The running minimum starts at the saturation bound with the first partition, and each cost is compared
 /// before its saturation: a float is either at most that bound or +inf (or NaN), so while best is at most
 /// the bound, c < best exactly when saturated_cost(c) < best, and an update only ever stores a finite c.
 /// The pick and the cost are those of comparing saturated costs from +inf, without the saturation in the loop.
-/// After the first partition the 2^|δ| − 2 others come two at a time, both costs read before either is
-/// compared, so that the two pairs of reads overlap (a lone warp waits on one read's latency, not two);
-/// the comparisons keep their order, so the pick is the same.
+/// After the first partition the 2^|δ| − 2 others come two at a time (consider_two_partitions).
 template <class CostOf>
 TRBVH_HD std::uint32_t best_partition(const SahParams& sah, std::uint32_t s, float area, CostOf c_opt, float& best) {
     const std::uint32_t delta = (s - 1) & s;
@@ -111,14 +124,7 @@ TRBVH_HD std::uint32_t best_partition(const SahParams& sah, std::uint32_t s, flo
     std::uint32_t best_p = p;
     best = kMaxSubtreeCost;
     keep_if_cheaper(unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p)), p, best, best_p);
-    for (p = (p - delta) & s; p != 0;) {
-        const std::uint32_t q = (p - delta) & s;
-        const float cp = unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p));
-        const float cq = unsaturated_internal_cost(sah, area, c_opt(q), c_opt(s ^ q));
-        keep_if_cheaper(cp, p, best, best_p);
-        keep_if_cheaper(cq, q, best, best_p);
-        p = (q - delta) & s;
-    }
+    for (p = (p - delta) & s; p != 0;) p = consider_two_partitions(sah, s, delta, area, c_opt, p, best, best_p);
     return best_p;
 }
 
@@ -163,17 +169,11 @@ TRBVH_HD void best_partition_in_range(const Scratch& sc, const SahParams& sah, s
     const float area = sc.cost[s];
     best = kMaxSubtreeCost;
     best_p = first_partition(s);
+    const auto c_opt = [&](std::uint32_t t) { return sc.cost[t]; };
     std::uint32_t p = first;
     std::uint32_t x = x_begin;
-    for (; x + 1 < x_end; x += 2) {  // two candidates at a time, as in best_partition()
-        const std::uint32_t q = (p - delta) & s;
-        const float cp = unsaturated_internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]);
-        const float cq = unsaturated_internal_cost(sah, area, sc.cost[q], sc.cost[s ^ q]);
-        keep_if_cheaper(cp, p, best, best_p);
-        keep_if_cheaper(cq, q, best, best_p);
-        p = (q - delta) & s;
-    }
-    if (x < x_end) keep_if_cheaper(unsaturated_internal_cost(sah, area, sc.cost[p], sc.cost[s ^ p]), p, best, best_p);
+    for (; x + 1 < x_end; x += 2) p = consider_two_partitions(sah, s, delta, area, c_opt, p, best, best_p);
+    if (x < x_end) keep_if_cheaper(unsaturated_internal_cost(sah, area, c_opt(p), c_opt(s ^ p)), p, best, best_p);
 }
 
 /// The DP on one thread. Leaves' boxes, costs C(L_i) and counts N(L_i) in arrays of n (2 … 8).
