@@ -5,7 +5,9 @@
 #include <utility>
 #include <vector>
 
+#include <cub/block/block_reduce.cuh>
 #include <cuda/atomic>
+#include <cuda/functional>
 
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
@@ -26,8 +28,11 @@ namespace {
 constexpr std::int64_t kMaxReferences = std::int64_t{1} << 30;
 
 /// p_t of every triangle (Eq. 6), and the largest of them: priorities are >= +0, whose bit patterns order as ints.
+/// A block reduces first (CUB), so that one word takes an atomic per block rather than per warp. Blocks of kBlockSize.
 __global__ void priorities(UncheckedMesh mesh, const std::int32_t* prim, std::int64_t m, const Aabb* grid_bounds,
                            float* priority, int* max_bits) {
+    using BlockMax = cub::BlockReduce<int, kBlockSize>;
+    __shared__ typename BlockMax::TempStorage reduce;
     const std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x;
     int bits = 0;
     if (t < m) {
@@ -37,21 +42,24 @@ __global__ void priorities(UncheckedMesh mesh, const std::int32_t* prim, std::in
         priority[t] = p;
         bits = __float_as_int(p);
     }
-    bits = __reduce_max_sync(0xffffffffu, bits);
-    if ((threadIdx.x & 31) == 0 && bits != 0) atomicMax(max_bits, bits);
+    bits = BlockMax(reduce).Reduce(bits, ::cuda::maximum<>{});
+    if (threadIdx.x == 0 && bits != 0) atomicMax(max_bits, bits);
 }
 
 /// §5.1's parallel reductions over the priorities. Each is an integer sum, exact in any order.
-/// Σp_t in split.hpp's fixed point, relative to the exponent of the largest p_t (max_bits, from priorities).
+/// Σp_t in split.hpp's fixed point, relative to the exponent of the largest p_t (max_bits, from priorities); one
+/// atomic per block, after a block sum (CUB). Blocks of kBlockSize.
 __global__ void fixed_point_sum(const float* priority, std::int64_t m, const int* max_bits, unsigned long long* out) {
+    using BlockSum = cub::BlockReduce<unsigned long long, kBlockSize>;
+    __shared__ typename BlockSum::TempStorage reduce;
     int e_max;
     frexpf(__int_as_float(*max_bits), &e_max);
     unsigned long long sum = 0;
     for (std::int64_t t = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; t < m;
          t += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
         sum += priority_fixed_point(priority[t], e_max);
-    for (int offset = 16; offset >= 1; offset /= 2) sum += __shfl_xor_sync(0xffffffffu, sum, offset);
-    if ((threadIdx.x & 31) == 0 && sum != 0) atomicAdd(out, sum);
+    sum = BlockSum(reduce).Sum(sum);
+    if (threadIdx.x == 0 && sum != 0) atomicAdd(out, sum);
 }
 
 /// Values of D whose Σ min(⌊D·p_t⌋, cap) one pass takes together: a whole block of bisection rounds.
