@@ -429,14 +429,59 @@ __device__ void give_tasks(const TaskExchange& x, PoolTask* pool, int size, unsi
     if (lane == 0) DeviceFlag(x.ready[chunk / kWarpWidth]).store(1, ::cuda::memory_order_release);
 }
 
-/// §5.1's per-warp pool of split tasks in shared memory.
+/// One split task of a lane (§5.1): its pieces with splits left go to `piece` and `push`, the others out as
+/// references; a box too thin to cut stays one reference, its splits unused. `kWhole`: the task's box holds
+/// the whole triangle, which then needs no clip (split_whole_triangle_task).
+template <bool kWhole>
+__device__ void run_task(const MortonGrid& grid, const SplitOutput& out, const PoolTask& mine, Vec3 a, Vec3 b, Vec3 c,
+                         PoolTask (&piece)[2], bool (&push)[2]) {
+    const bool cut = kWhole ? split_whole_triangle_task(grid, a, b, c, mine.task, piece[0].task, piece[1].task)
+                            : split_task(grid, a, b, c, mine.task, piece[0].task, piece[1].task);
+    if (!cut) {
+        out.emit(mine.pos, mine.task.box, mine.task.prim);  // too thin to cut: its splits go unused
+        atomicAdd(out.unused, static_cast<unsigned long long>(mine.task.splits));
+        return;
+    }
+    piece[0].pos = mine.pos;
+    piece[1].pos = mine.pos + piece[0].task.splits + 1;
+    for (int j = 0; j < 2; ++j) {
+        if (piece[j].task.splits == 0)
+            out.emit(piece[j].pos, piece[j].task.box, piece[j].task.prim);
+        else
+            push[j] = true;
+    }
+}
+
+/// The warp's new pieces onto its pool of `size` tasks, or to the next launch when they would overfill it;
+/// returns the pool's new size.
+__device__ int push_pieces(PoolTask* pool, int size, const PoolTask (&piece)[2], const bool (&push)[2], unsigned lane,
+                           const SplitOutput& out) {
+    const unsigned lower = (1u << lane) - 1u;
+    const unsigned first = __ballot_sync(0xffffffffu, push[0]);
+    const unsigned second = __ballot_sync(0xffffffffu, push[1]);
+    const int pieces = __popc(first) + __popc(second);
+    PoolTask* dst = pool + size;
+    if (size + pieces > kPoolCapacity) {
+        int base = 0;
+        if (lane == 0 && pieces > 0) base = atomicAdd(out.overflow_count, pieces);
+        dst = out.overflow + (out.overflow_capacity - __shfl_sync(0xffffffffu, base, 0) - pieces);
+    } else {
+        size += pieces;
+    }
+    if (push[0]) dst[__popc(first & lower)] = piece[0];
+    if (push[1]) dst[__popc(first) + __popc(second & lower)] = piece[1];
+    __syncwarp();
+    return size;
+}
+
+/// §5.1's per-warp pool of split tasks in shared memory. A triangle's first task, whose box is the
+/// triangle's own, is split as it is fetched, without the clip; the pool's tasks are clipped to their boxes.
 __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
     split_pool(UncheckedMesh mesh, const Aabb* grid_bounds, TaskSource src, unsigned long long* next, SplitOutput out,
                TaskExchange exchange) {
     __shared__ PoolTask pools[kPoolWarps][kPoolCapacity];
     PoolTask* pool = pools[threadIdx.x / kWarpWidth];
     const unsigned lane = threadIdx.x % kWarpWidth;
-    const unsigned lower = (1u << lane) - 1u;
     const MortonGrid grid = morton_grid(*grid_bounds);
     int size = 0;  // the same in every lane
     bool source_left = true;
@@ -453,27 +498,31 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
                 continue;
             }
             const std::int64_t i = static_cast<std::int64_t>(base) + lane;
-            PoolTask t;
-            bool push = false;
+            PoolTask piece[2];
+            bool push[2] = {false, false};
             if (i < src.count) {
                 if (src.tasks) {
-                    t = src.tasks[i];
-                    push = true;
+                    piece[0] = src.tasks[i];
+                    push[0] = true;
                 } else {
                     const auto pos = static_cast<std::int32_t>(src.offset[i]);
                     const auto splits = static_cast<std::int32_t>(src.offset[i + 1] - src.offset[i] - 1);
+                    const PoolTask t{{src.box[i], src.prim[i], splits}, pos};
                     if (splits == 0) {
-                        out.emit(pos, src.box[i], src.prim[i]);
+                        out.emit(pos, t.task.box, t.task.prim);
                     } else {
-                        t = {{src.box[i], src.prim[i], splits}, pos};
-                        push = true;
+                        Vec3 a, b, c;
+                        mesh.triangle(t.task.prim, a, b, c);
+                        if (box_holds_triangle(a, b, c, t.task.box)) {
+                            run_task<true>(grid, out, t, a, b, c, piece, push);
+                        } else {
+                            piece[0] = t;
+                            push[0] = true;
+                        }
                     }
                 }
             }
-            const unsigned pushing = __ballot_sync(0xffffffffu, push);
-            if (push) pool[size + __popc(pushing & lower)] = t;
-            size += __popc(pushing);
-            __syncwarp();
+            size = push_pieces(pool, size, piece, push, lane, out);
             continue;
         }
         if (size == 0) {
@@ -495,35 +544,9 @@ __global__ void __launch_bounds__(kPoolWarps * kWarpWidth)
         if (have) {
             Vec3 a, b, c;
             mesh.triangle(mine.task.prim, a, b, c);
-            if (split_task(grid, a, b, c, mine.task, piece[0].task, piece[1].task)) {
-                piece[0].pos = mine.pos;
-                piece[1].pos = mine.pos + piece[0].task.splits + 1;
-                for (int j = 0; j < 2; ++j) {
-                    if (piece[j].task.splits == 0)
-                        out.emit(piece[j].pos, piece[j].task.box, piece[j].task.prim);
-                    else
-                        push[j] = true;
-                }
-            } else {
-                out.emit(mine.pos, mine.task.box, mine.task.prim);  // too thin to cut: its splits go unused
-                atomicAdd(out.unused, static_cast<unsigned long long>(mine.task.splits));
-            }
+            run_task<false>(grid, out, mine, a, b, c, piece, push);
         }
-        const unsigned first = __ballot_sync(0xffffffffu, push[0]);
-        const unsigned second = __ballot_sync(0xffffffffu, push[1]);
-        const int pieces = __popc(first) + __popc(second);
-        PoolTask* dst = pool + size;
-        if (size + pieces > kPoolCapacity) {
-            // A full pool hands its new pieces to the next launch.
-            int base = 0;
-            if (lane == 0 && pieces > 0) base = atomicAdd(out.overflow_count, pieces);
-            dst = out.overflow + (out.overflow_capacity - __shfl_sync(0xffffffffu, base, 0) - pieces);
-        } else {
-            size += pieces;
-        }
-        if (push[0]) dst[__popc(first & lower)] = piece[0];
-        if (push[1]) dst[__popc(first) + __popc(second & lower)] = piece[1];
-        __syncwarp();
+        size = push_pieces(pool, size, piece, push, lane, out);
         if (size >= 2 * kWarpWidth) {
             int waiting = 0;
             if (lane == 0) waiting = DeviceFlag(*exchange.waiting).load(::cuda::memory_order_relaxed);

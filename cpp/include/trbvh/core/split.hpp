@@ -107,16 +107,20 @@ struct Polygon {
     int n;
 };
 
-/// Sutherland–Hodgman against one half-space: keeps the part with sign·(x_axis − value) >= 0.
-TRBVH_HD void clip(const Polygon& in, int axis, double value, double sign, Polygon& out) {
+/// Sutherland–Hodgman against one half-space: keeps the part with sign·(x_axis − value) >= 0. Each vertex is
+/// read and classified once, and carried on as the start of the next edge. `in` and `out` are distinct.
+TRBVH_HD void clip(const Polygon& __restrict__ in, int axis, double value, double sign, Polygon& __restrict__ out) {
     out.n = 0;
+    if (in.n == 0) return;
+    DVec3 p = in.v[0];
+    bool p_in = sign * (p.v[axis] - value) >= 0.0;
     for (int i = 0; i < in.n; ++i) {
-        const DVec3& p = in.v[i];
-        const DVec3& q = in.v[i + 1 == in.n ? 0 : i + 1];
-        const bool p_in = sign * (p.v[axis] - value) >= 0.0;
+        const DVec3 q = in.v[i + 1 == in.n ? 0 : i + 1];
         const bool q_in = sign * (q.v[axis] - value) >= 0.0;
         if (p_in && out.n < kPolygonCapacity) out.v[out.n++] = p;
         if (p_in != q_in && out.n < kPolygonCapacity) out.v[out.n++] = crossing(p, q, axis, value);
+        p = q;
+        p_in = q_in;
     }
 }
 
@@ -175,6 +179,31 @@ TRBVH_HD Aabb outward_within(const DBox& d, const Aabb& bound) {
     r.hi = vmin(r.hi, bound.hi);
     return r;
 }
+
+/// The two parts of a convex polygon on either side of x_axis = x (§5.1), bounded while its edges go by:
+/// add(p, q) takes vertex p and the edge p→q, for each edge in the polygon's order.
+struct SplitBounds {
+    int axis;
+    double x;
+    DBox below = DBox::empty(), above = DBox::empty();
+
+    TRBVH_HD void add(const DVec3& p, const DVec3& q) {
+        if (p.v[axis] <= x) below.grow(p);
+        if (p.v[axis] >= x) above.grow(p);
+        if ((p.v[axis] < x && q.v[axis] > x) || (p.v[axis] > x && q.v[axis] < x)) {
+            const DVec3 r = crossing(p, q, axis, x);
+            below.grow(r);
+            above.grow(r);
+        }
+    }
+    /// The parts' boxes, rounded outward and kept inside `box`; false when a side holds none of the polygon.
+    TRBVH_HD bool finish(const Aabb& box, Aabb& lo_box, Aabb& hi_box) const {
+        if (below.is_empty() || above.is_empty()) return false;
+        lo_box = outward_within(below, box);
+        hi_box = outward_within(above, box);
+        return !lo_box.is_empty() && !hi_box.is_empty();
+    }
+};
 
 }  // namespace split_detail
 
@@ -318,6 +347,14 @@ TRBVH_HD bool split_plane(const MortonGrid& grid, const Aabb& box, SplitPlane& p
     return true;
 }
 
+/// Whether `box` holds all of triangle (a, b, c), as a triangle's own box does: then no plane of the box cuts
+/// it, and the part of the triangle inside the box is the whole triangle.
+TRBVH_HD bool box_holds_triangle(Vec3 a, Vec3 b, Vec3 c, const Aabb& box) {
+    const Aabb t = triangle_box(a, b, c);
+    return box.lo.x <= t.lo.x && box.lo.y <= t.lo.y && box.lo.z <= t.lo.z && t.hi.x <= box.hi.x &&
+           t.hi.y <= box.hi.y && t.hi.z <= box.hi.z;
+}
+
 /// Splits the part of triangle (a, b, c) inside `box` at `plane` (§5.1: the triangle is clipped, not
 /// just the box): `below` bounds the part with coordinate <= position, `above` the part >= position.
 /// False when either side holds none of the triangle (rounding in a box a few ulps wide).
@@ -326,24 +363,28 @@ TRBVH_HD bool split_triangle_box(Vec3 a, Vec3 b, Vec3 c, const Aabb& box, SplitP
     using namespace split_detail;
     Polygon buffers[2];
     const Polygon& poly = clip_to_box(a, b, c, box, buffers[0], buffers[1]);
-    const int axis = plane.axis;
-    const double x = plane.position;
-    DBox lo_part = DBox::empty(), hi_part = DBox::empty();
+    SplitBounds parts{plane.axis, plane.position};
+    if (poly.n == 0) return false;
+    DVec3 p = poly.v[0];
     for (int i = 0; i < poly.n; ++i) {
-        const DVec3& p = poly.v[i];
-        const DVec3& q = poly.v[i + 1 == poly.n ? 0 : i + 1];
-        if (p.v[axis] <= x) lo_part.grow(p);
-        if (p.v[axis] >= x) hi_part.grow(p);
-        if ((p.v[axis] < x && q.v[axis] > x) || (p.v[axis] > x && q.v[axis] < x)) {
-            const DVec3 r = crossing(p, q, axis, x);
-            lo_part.grow(r);
-            hi_part.grow(r);
-        }
+        const DVec3 q = poly.v[i + 1 == poly.n ? 0 : i + 1];
+        parts.add(p, q);
+        p = q;
     }
-    if (lo_part.is_empty() || hi_part.is_empty()) return false;
-    below = outward_within(lo_part, box);
-    above = outward_within(hi_part, box);
-    return !below.is_empty() && !above.is_empty();
+    return parts.finish(box, below, above);
+}
+
+/// split_triangle_box for a box that holds the whole triangle (box_holds_triangle): the clip keeps the three
+/// vertices as they are, so the split takes them from registers, with the same result.
+TRBVH_HD bool split_whole_triangle_box(Vec3 a, Vec3 b, Vec3 c, const Aabb& box, SplitPlane plane, Aabb& below,
+                                       Aabb& above) {
+    using namespace split_detail;
+    const DVec3 da = to_double(a), db = to_double(b), dc = to_double(c);
+    SplitBounds parts{plane.axis, plane.position};
+    parts.add(da, db);
+    parts.add(db, dc);
+    parts.add(dc, da);
+    return parts.finish(box, below, above);
 }
 
 /// The length of a box's longest axis, w of §5.1.
@@ -367,6 +408,16 @@ struct SplitTask {
     std::int32_t splits;
 };
 
+namespace split_detail {
+/// The rest of a split task once its box is cut: the pieces' triangle and §5.1's share of the splits left.
+TRBVH_HD void hand_on_splits(const SplitTask& task, SplitTask& first, SplitTask& second) {
+    const int sa = first_piece_splits(task.splits, longest_axis(first.box), longest_axis(second.box));
+    first.prim = second.prim = task.prim;
+    first.splits = sa;
+    second.splits = task.splits - 1 - sa;
+}
+}  // namespace split_detail
+
 /// Processes one task with splits >= 1: cuts its box at its plane into `first` (below) and `second`
 /// (above) and hands them the remaining splits. The region of a task is the triangle's box cut by the
 /// planes of its ancestors; since that region is an axis-aligned box and the task's box bounds the
@@ -377,10 +428,18 @@ TRBVH_HD bool split_task(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const S
     SplitPlane plane;
     if (!split_plane(grid, task.box, plane)) return false;
     if (!split_triangle_box(a, b, c, task.box, plane, first.box, second.box)) return false;
-    const int sa = first_piece_splits(task.splits, longest_axis(first.box), longest_axis(second.box));
-    first.prim = second.prim = task.prim;
-    first.splits = sa;
-    second.splits = task.splits - 1 - sa;
+    split_detail::hand_on_splits(task, first, second);
+    return true;
+}
+
+/// split_task for a task whose box holds the whole triangle (box_holds_triangle, e.g. a triangle's first
+/// task): the same pieces, without the clip.
+TRBVH_HD bool split_whole_triangle_task(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const SplitTask& task,
+                                        SplitTask& first, SplitTask& second) {
+    SplitPlane plane;
+    if (!split_plane(grid, task.box, plane)) return false;
+    if (!split_whole_triangle_box(a, b, c, task.box, plane, first.box, second.box)) return false;
+    split_detail::hand_on_splits(task, first, second);
     return true;
 }
 
