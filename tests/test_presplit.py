@@ -316,3 +316,37 @@ def test_the_priorities_cube_root_is_within_two_ulps_over_the_float_range():
     ulp = np.spacing(exact.astype(np.float32)).astype(np.float64)
     assert np.max(np.abs(got - exact) / ulp) <= 2.0
     assert np.array_equal(trbvh._core.cube_root(np.float32([0.0, -1.0, -0.0])), np.zeros(3, np.float32))
+
+
+def test_a_first_split_without_the_clip_gives_the_clipped_splits_pieces():
+    """split_whole_triangle_task (a task box that holds the whole triangle: its first split) takes the three
+    vertices as they are; it must give split_task's pieces bit for bit, thin and degenerate triangles included."""
+    rng = np.random.default_rng(7)
+    n = 4000
+    tri = rng.normal(size=(n, 3, 3)).astype(np.float32) * rng.choice([1e-3, 1.0, 1e3], size=(n, 1, 1)).astype(np.float32)
+    tri[:400, 2] = tri[:400, 0] + (tri[:400, 1] - tri[:400, 0]) * np.float32(0.37)  # collinear corners
+    tri[400:600, 1] = tri[400:600, 0]  # two corners alike
+    tri[600:800, :, 1] = tri[600:800, :1, 1]  # flat in y
+    tri[800:900] += np.float32(1e6)  # far from the origin: few floats between the corners
+    boxes = np.stack([tri.min(axis=1), tri.max(axis=1)], axis=1)
+    splits = rng.integers(1, 41, size=n).astype(np.int32)
+    centroids2 = boxes[:, 0] + boxes[:, 1]
+    lo, hi = centroids2.min(axis=0), centroids2.max(axis=0)
+    holds, cut, pieces, piece_splits = trbvh._core.split_tasks(tri, boxes, splits, lo, hi, whole=False)
+    holds_w, cut_w, pieces_w, piece_splits_w = trbvh._core.split_tasks(tri, boxes, splits, lo, hi, whole=True)
+    assert holds.all() and holds_w.all()
+    assert cut.sum() > 0.9 * n
+    assert np.array_equal(cut, cut_w)
+    assert np.array_equal(pieces[cut].view(np.uint32), pieces_w[cut].view(np.uint32))
+    assert np.array_equal(piece_splits[cut], piece_splits_w[cut])
+    assert np.array_equal(piece_splits[cut].sum(axis=1), splits[cut] - 1)
+
+
+def test_a_box_that_cuts_its_triangle_does_not_hold_it_and_is_refused_without_the_clip():
+    tri = np.float32([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]])
+    box = np.float32([[[0, 0, 0], [0.5, 1, 0]]])
+    holds, cut, pieces, _ = trbvh._core.split_tasks(tri, box, np.int32([1]), [0, 0, 0], [1, 1, 0])
+    assert not holds[0] and cut[0]
+    assert pieces[0, :, 1, 0].max() <= 0.5  # clipped to the box, not the triangle's own extent
+    with pytest.raises(ValueError, match="boxes: box 0 does not hold its whole triangle"):
+        trbvh._core.split_tasks(tri, box, np.int32([1]), [0, 0, 0], [1, 1, 0], whole=True)

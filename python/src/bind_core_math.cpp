@@ -90,6 +90,53 @@ void bind_core_math(py::module_& m) {
         },
         py::arg("keys"), py::arg("values"), py::arg("key_bits"), py::arg("threads"),
         "The CPU builds' stable radix sort (stage 2): keys ascending over their low key_bits bits, values alongside.");
+    m.def(
+        "split_tasks",
+        [](const py::array_t<float, py::array::c_style | py::array::forcecast>& triangles,
+           const py::array_t<float, py::array::c_style | py::array::forcecast>& boxes,
+           const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& splits,
+           std::array<float, 3> grid_lo, std::array<float, 3> grid_hi, bool whole) {
+            if (triangles.ndim() != 3 || triangles.shape(1) != 3 || triangles.shape(2) != 3)
+                throw std::invalid_argument("triangles: expected shape (N, 3, 3)");
+            const py::ssize_t n = triangles.shape(0);
+            if (boxes.ndim() != 3 || boxes.shape(0) != n || boxes.shape(1) != 2 || boxes.shape(2) != 3)
+                throw std::invalid_argument("boxes: expected shape (N, 2, 3), one box per triangle");
+            if (splits.ndim() != 1 || splits.shape(0) != n)
+                throw std::invalid_argument("splits: expected shape (N,), one count per triangle");
+            const MortonGrid grid = morton_grid({{grid_lo[0], grid_lo[1], grid_lo[2]}, {grid_hi[0], grid_hi[1], grid_hi[2]}});
+            py::array_t<bool> holds(n), cut(n);
+            py::array_t<float> pieces({n, py::ssize_t{2}, py::ssize_t{2}, py::ssize_t{3}});
+            py::array_t<std::int32_t> piece_splits({n, py::ssize_t{2}});
+            const float* t = triangles.data();
+            const float* b = boxes.data();
+            for (py::ssize_t i = 0; i < n; ++i) {
+                const Vec3 v0{t[9 * i], t[9 * i + 1], t[9 * i + 2]}, v1{t[9 * i + 3], t[9 * i + 4], t[9 * i + 5]},
+                    v2{t[9 * i + 6], t[9 * i + 7], t[9 * i + 8]};
+                const SplitTask task{{{b[6 * i], b[6 * i + 1], b[6 * i + 2]}, {b[6 * i + 3], b[6 * i + 4], b[6 * i + 5]}},
+                                     static_cast<std::int32_t>(i), splits.data()[i]};
+                holds.mutable_data()[i] = box_holds_triangle(v0, v1, v2, task.box);
+                if (whole && !holds.data()[i])
+                    throw std::invalid_argument("boxes: box " + std::to_string(i) + " does not hold its whole triangle");
+                SplitTask first{}, second{};
+                cut.mutable_data()[i] = task.splits > 0 && (whole ? split_whole_triangle_task(grid, v0, v1, v2, task,
+                                                                                             first, second)
+                                                                  : split_task(grid, v0, v1, v2, task, first, second));
+                const SplitTask* both[2] = {&first, &second};
+                for (int j = 0; j < 2; ++j) {
+                    const Aabb& box = both[j]->box;
+                    const float corners[6] = {box.lo.x, box.lo.y, box.lo.z, box.hi.x, box.hi.y, box.hi.z};
+                    std::copy(corners, corners + 6, pieces.mutable_data() + 12 * i + 6 * j);
+                    piece_splits.mutable_data()[2 * i + j] = both[j]->splits;
+                }
+            }
+            return py::make_tuple(holds, cut, pieces, piece_splits);
+        },
+        py::arg("triangles"), py::arg("boxes"), py::arg("splits"), py::arg("grid_lo"), py::arg("grid_hi"),
+        py::arg("whole") = false,
+        "One split task of §5.1 per triangle (core/split.hpp) on the Morton grid over [grid_lo, grid_hi] (doubled "
+        "centroids): (holds, cut, pieces (N, 2, 2, 3), splits (N, 2)), where holds says whether the box holds the "
+        "whole triangle. whole=True takes split_whole_triangle_task (every box must hold its triangle), else "
+        "split_task, which clips the triangle to the box.");
 }
 
 }  // namespace trbvh::python
