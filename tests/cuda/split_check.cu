@@ -11,8 +11,6 @@ __global__ void split_check(const trbvh::Vec3* corners, trbvh::MortonGrid grid, 
     priority[i] = trbvh::split_priority(grid, a, b, c);
     splits[i] = trbvh::split_count(d, priority[i], 1 << 20) +
                 static_cast<long long>(trbvh::priority_fixed_point(priority[i], 4));
-    const bool cut = trbvh::box_holds_triangle(a, b, c, tasks[i].box)
-                         ? trbvh::split_whole_triangle_task(grid, a, b, c, tasks[i], pieces[2 * i], pieces[2 * i + 1])
-                         : trbvh::split_task(grid, a, b, c, tasks[i], pieces[2 * i], pieces[2 * i + 1]);
-    if (!cut) pieces[2 * i] = tasks[i];
+    if (!trbvh::split_task_clipping_if_needed(grid, a, b, c, tasks[i], pieces[2 * i], pieces[2 * i + 1]))
+        pieces[2 * i] = tasks[i];
 }

@@ -126,12 +126,8 @@ References presplit(const MeshView& mesh, const References& triangles, float bet
                 const SplitTask task = stack.back();
                 stack.pop_back();
                 SplitTask first, second;
-                // A box that holds the whole triangle (its first task's) needs no clip.
-                const bool cut = task.splits > 0 && (box_holds_triangle(tri.a, tri.b, tri.c, task.box)
-                                                         ? split_whole_triangle_task(grid, tri.a, tri.b, tri.c, task,
-                                                                                     first, second)
-                                                         : split_task(grid, tri.a, tri.b, tri.c, task, first, second));
-                if (cut) {
+                if (task.splits > 0 &&
+                    split_task_clipping_if_needed(grid, tri.a, tri.b, tri.c, task, first, second)) {
                     stack.push_back(second);
                     stack.push_back(first);
                     continue;

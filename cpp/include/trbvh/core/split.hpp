@@ -443,4 +443,13 @@ TRBVH_HD bool split_whole_triangle_task(const MortonGrid& grid, Vec3 a, Vec3 b, 
     return true;
 }
 
+/// split_task, or split_whole_triangle_task where the task's box holds the whole triangle: the same pieces, the
+/// clip only where it cuts. For a caller that runs its tasks one at a time; a GPU warp whose lanes took
+/// different paths would run both, so the split kernel's pool calls split_task alone.
+TRBVH_HD bool split_task_clipping_if_needed(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const SplitTask& task,
+                                            SplitTask& first, SplitTask& second) {
+    return box_holds_triangle(a, b, c, task.box) ? split_whole_triangle_task(grid, a, b, c, task, first, second)
+                                                 : split_task(grid, a, b, c, task, first, second);
+}
+
 }  // namespace trbvh
