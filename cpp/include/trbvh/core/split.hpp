@@ -409,12 +409,21 @@ struct SplitTask {
 };
 
 namespace split_detail {
-/// The rest of a split task once its box is cut: the pieces' triangle and §5.1's share of the splits left.
-TRBVH_HD void hand_on_splits(const SplitTask& task, SplitTask& first, SplitTask& second) {
+/// One split task (§5.1), its box cut by split_triangle_box or, with `kWhole` (a box that holds the whole
+/// triangle), by split_whole_triangle_box; then the pieces' triangle and their share of the splits left.
+template <bool kWhole>
+TRBVH_HD bool split_task_cut_by(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const SplitTask& task,
+                                SplitTask& first, SplitTask& second) {
+    SplitPlane plane;
+    if (!split_plane(grid, task.box, plane)) return false;
+    const bool cut = kWhole ? split_whole_triangle_box(a, b, c, task.box, plane, first.box, second.box)
+                            : split_triangle_box(a, b, c, task.box, plane, first.box, second.box);
+    if (!cut) return false;
     const int sa = first_piece_splits(task.splits, longest_axis(first.box), longest_axis(second.box));
     first.prim = second.prim = task.prim;
     first.splits = sa;
     second.splits = task.splits - 1 - sa;
+    return true;
 }
 }  // namespace split_detail
 
@@ -425,22 +434,14 @@ TRBVH_HD void hand_on_splits(const SplitTask& task, SplitTask& first, SplitTask&
 /// than its box. False when the box cannot be cut; the caller then keeps it as one reference.
 TRBVH_HD bool split_task(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const SplitTask& task, SplitTask& first,
                          SplitTask& second) {
-    SplitPlane plane;
-    if (!split_plane(grid, task.box, plane)) return false;
-    if (!split_triangle_box(a, b, c, task.box, plane, first.box, second.box)) return false;
-    split_detail::hand_on_splits(task, first, second);
-    return true;
+    return split_detail::split_task_cut_by<false>(grid, a, b, c, task, first, second);
 }
 
 /// split_task for a task whose box holds the whole triangle (box_holds_triangle, e.g. a triangle's first
 /// task): the same pieces, without the clip.
 TRBVH_HD bool split_whole_triangle_task(const MortonGrid& grid, Vec3 a, Vec3 b, Vec3 c, const SplitTask& task,
                                         SplitTask& first, SplitTask& second) {
-    SplitPlane plane;
-    if (!split_plane(grid, task.box, plane)) return false;
-    if (!split_whole_triangle_box(a, b, c, task.box, plane, first.box, second.box)) return false;
-    split_detail::hand_on_splits(task, first, second);
-    return true;
+    return split_detail::split_task_cut_by<true>(grid, a, b, c, task, first, second);
 }
 
 /// split_task, or split_whole_triangle_task where the task's box holds the whole triangle: the same pieces, the
