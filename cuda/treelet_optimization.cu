@@ -1,7 +1,8 @@
+#include <cuda/atomic>
+
 #include <algorithm>
 #include <cstdint>
 
-#include "bottom_up_walk.cuh"
 #include "cuda_check.hpp"
 #include "cuda_warp.cuh"
 #include "launch.cuh"
@@ -26,23 +27,39 @@ TreeArrays tree_arrays(const TreeView& t) {
     return {t.left, t.right, t.parent, t.box, t.area, t.count, t.cost, t.m - 1};
 }
 
-/// The counter value that marks a walk's starting node; a counter counts at most 2 arrivals.
-constexpr std::uint32_t kStartsWalk = 3;
+// Each internal node's mailbox for a round (§4.6): the walk that arrives first at a node leaves its child's
+// C(n) there and ends; the second takes it by the same exchange and goes on, so it needs no read of the
+// sibling's cost after the arrival. The two marks below are negative NaNs with a payload, which no cost is
+// (costs are sums and products of non-negative areas and counts; GPU arithmetic makes NaNs positive).
+constexpr std::uint32_t kMailboxEmpty = 0xffffffffu;
+/// The mailbox of a node whose walk starts there (both children under γ: no walk arrives).
+constexpr std::uint32_t kStartsWalk = 0xfffffffeu;
 
-/// Sets up the arrival counters of a round (§4.6). A node under γ references is no treelet root, and its C(n)
+/// Sets up the mailboxes of a round (§4.6). A node under γ references is no treelet root, and its C(n)
 /// is current (set from its children by the fit or by an earlier round, and nothing under it changes before a
-/// root above it is processed), so the walks need not pass through it: a root counts each child under γ as
-/// already arrived, and a root with both children under γ starts a walk of its own.
-__global__ void mark_walk_starts(TreeArrays t, std::int32_t min_count, std::uint32_t* arrivals) {
+/// root above it is processed), so the walks need not pass through it: a root with one child under γ holds
+/// that child's cost as if its walk had arrived, and a root with both children under γ starts a walk of its own.
+__global__ void mark_walk_starts(TreeArrays t, std::int32_t min_count, std::uint32_t* mailbox) {
     const std::int32_t p = blockIdx.x * blockDim.x + threadIdx.x;
     if (p >= t.num_internal) return;
-    std::uint32_t counter = 0;
+    std::uint32_t word = kMailboxEmpty;
     if (t.count[p] >= min_count) {
-        const std::uint32_t below = static_cast<std::uint32_t>(t.count[t.left[p]] < min_count) +
-                                    static_cast<std::uint32_t>(t.count[t.right[p]] < min_count);
-        counter = below == 2 ? kStartsWalk : below;
+        const std::int32_t l = t.left[p], r = t.right[p];
+        const bool left_below = t.count[l] < min_count, right_below = t.count[r] < min_count;
+        if (left_below && right_below)
+            word = kStartsWalk;
+        else if (left_below || right_below)
+            word = __float_as_uint(t.cost[left_below ? l : r]);
     }
-    arrivals[p] = counter;
+    mailbox[p] = word;
+}
+
+/// A walk's arrival at `node` from a child of cost `child_cost` (§4.6): the sibling's cost if this walk
+/// arrived second, kMailboxEmpty if first. The exchange releases the walk's writes, which the fence
+/// after its last treelet ordered before it, and acquires those of the sibling's walk.
+__device__ __forceinline__ std::uint32_t arrive(std::uint32_t* mailbox, std::int32_t node, float child_cost) {
+    ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_device> word(mailbox[node]);
+    return word.exchange(__float_as_uint(child_cost), ::cuda::memory_order_acquire);
 }
 
 /// One round: thread k starts a walk at internal node k if mark_walk_starts() chose it, so every node a walk
@@ -51,7 +68,7 @@ __global__ void mark_walk_starts(TreeArrays t, std::int32_t min_count, std::uint
 template <int N, int MinBlocks>
 __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeArrays t, SahParams sah,
                                                             SubsetSchedule schedule_in,
-                                                            std::uint32_t* arrivals) {
+                                                            std::uint32_t* mailbox) {
     // The schedule in shared memory (raw storage: a __shared__ object cannot run its initializers).
     __shared__ std::uint32_t schedule_words[sizeof(SubsetSchedule) / 4];
     __shared__ TreeletScratchFor<N> scratch[kWarpsPerBlock];
@@ -63,40 +80,45 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
     CudaWarp warp;
     TreeletScratchFor<N>& sc = scratch[threadIdx.x / kWarpWidth];
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    // The node this lane's walk visits next; -1 once the walk has ended. Other walks may be counting at k
-    // already (hence an atomic read), but never at a starting node: no walk passes below it.
-    std::int32_t p = -1;
-    if (k < t.num_internal) {
-        const ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_device> counter(arrivals[k]);
-        if (counter.load(::cuda::memory_order_relaxed) == kStartsWalk) p = k;
-    }
-    bool starting = true;
+    // The node this lane's walk visits next (-1 once the walk has ended), the child it comes from and that
+    // child's C(n). A starting node's mailbox is never exchanged (no walk passes below it), so a plain read.
+    std::int32_t p = -1, from = -1;
+    float from_cost = 0.0f;
+    if (k < t.num_internal && mailbox[k] == kStartsWalk) p = k;
     while (__any_sync(kFullMask, p >= 0)) {
         bool root = false;
         std::int32_t up = -1;
         TreeletRoot held{};
         if (p >= 0) {
-            // Read before the arrival: no treelet below p changes p's children, area, N or parent (only
-            // one rooted above p, processed after p, can), so these reads need not wait for the counter.
+            // Read with the arrival, not after it: no treelet below p changes p's children, area, N or parent
+            // (only one rooted above p, processed after p, can).
             const std::int32_t l = t.left[p], r = t.right[p], count = t.count[p];
             const float area = t.area[p];
             up = t.parent[p];
-            if (starting || second_arrival(arrivals, p)) {
-                held = {p, l, r, subtree_cost(sah, area, count, t.cost[l], t.cost[r])};
+            float cost_left, cost_right;
+            bool second = true;
+            if (from < 0) {
+                cost_left = t.cost[l];
+                cost_right = t.cost[r];
+            } else {
+                const std::uint32_t sibling = arrive(mailbox, p, from_cost);
+                second = sibling != kMailboxEmpty;
+                cost_left = from == l ? from_cost : __uint_as_float(sibling);
+                cost_right = from == l ? __uint_as_float(sibling) : from_cost;
+            }
+            if (second) {
+                held = {p, l, r, subtree_cost(sah, area, count, cost_left, cost_right)};
                 t.cost[p] = held.cost;
                 root = true;
             } else {
                 p = -1;
             }
         }
-        starting = false;
-        // Switch from per-thread traversal to per-warp optimization (§4.6).
+        // Switch from per-thread traversal to per-warp optimization (§4.6). Only the lane that arrived second
+        // at a root acquired its subtree; the warp barrier orders that acquisition before the other lanes'
+        // reads of the treelet (and the acquisition invalidated the SM's L1, so none reads a stale line).
         std::uint32_t roots = __ballot_sync(kFullMask, root);
-        // Every lane reads and rewrites the treelets, but only the lane that arrived second at a root acquired
-        // its subtree, and only the lane walking on releases the rewrite at the next parent: acquire-release
-        // fences at device scope in all lanes make both orderings hold for the whole warp.
         const bool restructures = roots != 0;
-        if (restructures) ::cuda::atomic_thread_fence(::cuda::memory_order_acq_rel, ::cuda::thread_scope_device);
         warp.sync();
         while (roots != 0) {
             const int src = lowest_lane(roots);
@@ -106,23 +128,28 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
                                            __shfl_sync(kFullMask, held.left, src),
                                            __shfl_sync(kFullMask, held.right, src),
                                            __shfl_sync(kFullMask, held.cost, src)};
-            restructure_treelet(warp, t, treelet_root, N, schedule, sah, sc);
+            const float c = restructure_treelet_cost(warp, t, treelet_root, N, schedule, sah, sc);
+            if (CudaWarp::lane() == src) held.cost = c;
             warp.sync();
         }
+        // Releases the warp's rewrites (every lane's, ordered by the warp barrier before it) to the next
+        // arrival of the lane walking on, whose exchange comes after this fence.
         if (restructures) ::cuda::atomic_thread_fence(::cuda::memory_order_acq_rel, ::cuda::thread_scope_device);
-        if (p >= 0) p = up;  // a treelet keeps its root's parent link
+        from = p;  // a treelet keeps its root's id and parent link
+        from_cost = held.cost;
+        if (p >= 0) p = up;
     }
 }
 
 template <int N>
 void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_count, const SubsetSchedule& schedule,
-                  std::uint32_t* arrivals) {
+                  std::uint32_t* mailbox) {
     const auto internal = static_cast<std::size_t>(tree.m - 1);
-    mark_walk_starts<<<blocks_for(internal), kBlockSize, 0, backend_stream()>>>(tree_arrays(tree), min_count, arrivals);
+    mark_walk_starts<<<blocks_for(internal), kBlockSize, 0, backend_stream()>>>(tree_arrays(tree), min_count, mailbox);
     check_launch("mark_walk_starts");
     const unsigned blocks = blocks_for(internal, kTreeletBlock);
     treelet_round<N, treelet_min_blocks(N)><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah,
-                                                                                           schedule, arrivals);
+                                                                                           schedule, mailbox);
     check_launch("treelet_round");
 }
 
@@ -132,7 +159,7 @@ void optimize_treelets(const TreeView& tree, const BuildConfig& config) {
     const int n = config.treelet_size;
     SubsetSchedule schedule;
     make_subset_schedule(n, kWarpWidth, schedule);
-    DeviceBuffer<std::uint32_t> arrivals(tree.m > 1 ? tree.m - 1 : 1, "treelet counters");
+    DeviceBuffer<std::uint32_t> mailbox(tree.m > 1 ? tree.m - 1 : 1, "treelet mailboxes");
     // N(root) is the number of references, known here: rounds whose γ exceeds it have no treelet.
     const std::int64_t references = tree.m;
     std::int64_t gamma = config.gamma;
@@ -140,12 +167,12 @@ void optimize_treelets(const TreeView& tree, const BuildConfig& config) {
         if (references < gamma) break;
         const auto min_count = static_cast<std::int32_t>(gamma);
         switch (n) {
-            case 3: launch_round<3>(tree, config.sah, min_count, schedule, arrivals.data()); break;
-            case 4: launch_round<4>(tree, config.sah, min_count, schedule, arrivals.data()); break;
-            case 5: launch_round<5>(tree, config.sah, min_count, schedule, arrivals.data()); break;
-            case 6: launch_round<6>(tree, config.sah, min_count, schedule, arrivals.data()); break;
-            case 7: launch_round<7>(tree, config.sah, min_count, schedule, arrivals.data()); break;
-            default: launch_round<8>(tree, config.sah, min_count, schedule, arrivals.data()); break;
+            case 3: launch_round<3>(tree, config.sah, min_count, schedule, mailbox.data()); break;
+            case 4: launch_round<4>(tree, config.sah, min_count, schedule, mailbox.data()); break;
+            case 5: launch_round<5>(tree, config.sah, min_count, schedule, mailbox.data()); break;
+            case 6: launch_round<6>(tree, config.sah, min_count, schedule, mailbox.data()); break;
+            case 7: launch_round<7>(tree, config.sah, min_count, schedule, mailbox.data()); break;
+            default: launch_round<8>(tree, config.sah, min_count, schedule, mailbox.data()); break;
         }
         gamma = std::min<std::int64_t>(gamma * config.gamma_growth, INT32_MAX);
     }

@@ -46,19 +46,27 @@ TRBVH_HD bool restructure_treelet(const TreeArrays& tree, std::int32_t root, int
 
 /// The same on a warp, one treelet per warp; `schedule` is make_subset_schedule(n, 32), `sc` a
 /// TreeletScratchFor<L> with L ≥ n. `root` holds the root's current children and C(root), as
-/// read_treelet_root() reads them.
+/// read_treelet_root() reads them. Returns C(root) afterwards in every lane: c_opt if the treelet was
+/// rewritten, root.cost if not.
 template <class Warp, class Scratch>
-TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
-                                  const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
+TRBVH_HD float restructure_treelet_cost(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
+                                        const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
     typename Warp::template Lanes<std::int32_t> leaf, internal;
     typename Warp::template Lanes<Aabb> box;
     typename Warp::template Lanes<float> cost;
     typename Warp::template Lanes<std::int32_t> count;
     form_treelet(w, tree, root, n, leaf, internal, box, cost, count);
     const float c_opt = optimize_treelet_dp(w, box, cost, count, n, schedule, sah, sc);
-    if (!(c_opt < root.cost)) return false;
+    if (!(c_opt < root.cost)) return root.cost;
     reconstruct_treelet(w, tree, leaf, internal, sc, n);
-    return true;
+    return c_opt;
+}
+
+/// restructure_treelet_cost() that returns whether the treelet was rewritten (C(root) went down).
+template <class Warp, class Scratch>
+TRBVH_HD bool restructure_treelet(Warp& w, const TreeArrays& tree, const TreeletRoot& root, int n,
+                                  const SubsetSchedule& schedule, const SahParams& sah, Scratch& sc) {
+    return restructure_treelet_cost(w, tree, root, n, schedule, sah, sc) < root.cost;
 }
 
 template <class Warp, class Scratch>
