@@ -132,10 +132,9 @@ __device__ __forceinline__ void walk_chunk(CudaWarp& warp, const TreeArrays& t, 
 /// One round: lane l of the warp that takes chunk c of 32 internal nodes starts a walk at node 32c + l if
 /// mark_walk_starts() chose it, so every node a walk visits is a treelet root (a parent holds at least its
 /// children's references). The grid is what fits on the device at once, and a warp whose walks have all
-/// ended takes the next chunk from a counter: no warp sits idle while the other one of its block still walks,
-/// and a chunk's walks start as soon as any warp is free (launched one block per chunk pair, a block held its
-/// slot until its slower warp ended). `n` is a template parameter so that the treelet code's loops over leaves
-/// unroll and its small arrays stay in registers.
+/// ended takes the next chunk from a counter: no warp waits for the other one of its block, and a chunk's
+/// walks start as soon as any warp is free. `n` is a template parameter so that the treelet code's loops over
+/// leaves unroll and its small arrays stay in registers.
 template <int N, int MinBlocks>
 __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeArrays t, SahParams sah,
                                                             SubsetSchedule schedule_in,
