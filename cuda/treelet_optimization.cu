@@ -14,8 +14,8 @@ namespace trbvh::cuda {
 
 namespace {
 
-// Small blocks: a block's registers and shared memory stay taken until its last warp ends, and the walks of
-// a block's warps end at very different heights of the tree.
+// Blocks of two warps, each with its own DP scratch in the block's shared memory; a block's warps take their
+// chunks of walk starts independently (treelet_round).
 constexpr int kTreeletBlock = 64;
 constexpr int kWarpsPerBlock = kTreeletBlock / kWarpWidth;
 // 18 blocks of 64 threads per SM (36 warps): the register budget of 56 a thread, which the kernel for up to 7
