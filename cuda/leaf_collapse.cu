@@ -326,14 +326,7 @@ __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed
 
 /// Blocks of emit_tree that fit on the device at once: more would only claim indices after these.
 unsigned resident_emit_blocks() {
-    static const unsigned blocks = [] {
-        int device = 0, sms = 0, per_sm = 0;
-        check(cudaGetDevice(&device), "cudaGetDevice");
-        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device), "cudaDeviceGetAttribute");
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, emit_tree, kBlockSize, 0),
-              "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
-        return static_cast<unsigned>(sms * per_sm);
-    }();
+    static const unsigned blocks = resident_blocks(emit_tree, kBlockSize);
     return blocks;
 }
 

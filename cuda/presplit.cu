@@ -569,14 +569,7 @@ __global__ void gather_filled(std::int64_t slots, const std::int32_t* filled, co
 /// Blocks of split_pool that fit on the device at once: more would start only as these end, with nothing left
 /// for them to fetch.
 unsigned pool_blocks() {
-    static const unsigned blocks = [] {
-        int device = 0, sms = 0, per_sm = 0;
-        check(cudaGetDevice(&device), "cudaGetDevice");
-        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device), "cudaDeviceGetAttribute");
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, split_pool, kPoolWarps * kWarpWidth, 0),
-              "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
-        return static_cast<unsigned>(sms * (per_sm > 0 ? per_sm : 1));
-    }();
+    static const unsigned blocks = resident_blocks(split_pool, kPoolWarps * kWarpWidth);
     return blocks;
 }
 

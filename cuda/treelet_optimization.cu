@@ -167,15 +167,7 @@ __global__ void __launch_bounds__(kTreeletBlock, MinBlocks) treelet_round(TreeAr
 /// Blocks of treelet_round<N> that fit on the device at once.
 template <int N>
 unsigned resident_round_blocks() {
-    static const unsigned blocks = [] {
-        int device = 0, sms = 0, per_sm = 0;
-        check(cudaGetDevice(&device), "cudaGetDevice");
-        check(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device), "cudaDeviceGetAttribute");
-        check(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, treelet_round<N, treelet_min_blocks(N)>,
-                                                            kTreeletBlock, 0),
-              "cudaOccupancyMaxActiveBlocksPerMultiprocessor");
-        return static_cast<unsigned>(sms * per_sm);
-    }();
+    static const unsigned blocks = resident_blocks(treelet_round<N, treelet_min_blocks(N)>, kTreeletBlock);
     return blocks;
 }
 
@@ -183,13 +175,14 @@ template <int N>
 void launch_round(const TreeView& tree, const SahParams& sah, std::int32_t min_count, const SubsetSchedule& schedule,
                   std::uint32_t* mailbox) {
     const auto internal = static_cast<std::size_t>(tree.m - 1);
+    std::uint32_t* next_chunk = mailbox + internal;  // the word after the mailboxes
     mark_walk_starts<<<blocks_for(internal), kBlockSize, 0, backend_stream()>>>(tree_arrays(tree), min_count, mailbox,
-                                                                                mailbox + (tree.m - 1));
+                                                                                next_chunk);
     check_launch("mark_walk_starts");
     const unsigned blocks = std::min(blocks_for(internal, kTreeletBlock), resident_round_blocks<N>());
     treelet_round<N, treelet_min_blocks(N)><<<blocks, kTreeletBlock, 0, backend_stream()>>>(tree_arrays(tree), sah,
                                                                                            schedule, mailbox,
-                                                                                           mailbox + (tree.m - 1));
+                                                                                           next_chunk);
     check_launch("treelet_round");
 }
 
