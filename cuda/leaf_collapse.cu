@@ -1,7 +1,5 @@
 #include <cub/device/device_segmented_sort.cuh>
 
-#include <cuda/atomic>
-
 #include "bottom_up_walk.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
@@ -73,9 +71,9 @@ struct EmitArgs {
     const std::int32_t* final_size;
     std::int32_t num_final;
     Aabb* box;
-    std::int32_t* left;   ///< also node i's mailbox: its intermediate node, -1 until handed over from another warp
-    std::int32_t* right;  ///< also, with the mailbox, node i's depth
-    std::int32_t* prim_start;  ///< also, with the mailbox, node i's reference offset
+    std::int32_t* left;
+    std::int32_t* right;
+    std::int32_t* prim_start;
     std::int32_t* prim_count;
     /// One slot per reference, where each final leaf's triangles go. In a tree numbered by leaf ranges this
     /// is t.leaf_prim itself (`in_place`): a leaf's references are the leaves from its offset on.
@@ -83,22 +81,14 @@ struct EmitArgs {
     bool in_place;
     std::int32_t* freed;  ///< slots that merged repeats leave empty per node; null without repeats
     LargeLeaves large;
-    std::int32_t* next_index;  ///< the first index no warp has claimed yet, 0 at launch
-    std::int32_t* depth;       ///< the tree's depth, 0 at launch
-};
-
-using Mailbox = ::cuda::atomic_ref<std::int32_t, ::cuda::thread_scope_device>;
-
-/// What a final node gets from its parent: its intermediate node, reference offset and depth.
-struct Handoff {
-    std::int32_t node, start, depth;
+    std::int32_t* depth;  ///< the tree's depth, 0 at launch
 };
 
 /// Final leaf i of intermediate node v: its references, sorted with repeats merged (large ones are sorted
 /// later by CUB).
 __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std::int32_t start) {
     a.left[i] = a.right[i] = -1;
-    const std::int32_t n = a.t.count[v];
+    const std::int32_t n = a.t.is_leaf(v) ? 1 : a.t.count[v];
     std::int32_t* out = a.slots + start;
     if (n > kThreadSortMax) {
         if (!a.in_place) gather(a.t, v, n, out);
@@ -121,117 +111,87 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
     if (a.freed) a.freed[i] = n - unique;
 }
 
-/// Hands final nodes index[0] and index[1] (children of a node of the warp's batch from `base` on) what
-/// they get: a child in the batch through its shared slot, read after the warp's next __syncwarp; any
-/// other through its mailbox, the offset and depth released before it.
-__device__ void hand_over(const EmitArgs& a, Handoff* shared_slot, std::int32_t base, const std::int32_t (&index)[2],
-                          const Handoff (&kid)[2]) {
-    bool to_mailbox = false;
-    for (int s = 0; s < 2; ++s) {
-        const std::int32_t c = index[s];
-        if (c - base < kWarpWidth) {
-            shared_slot[c - base] = kid[s];
-        } else {
-            a.prim_start[c] = kid[s].start;
-            a.right[c] = kid[s].depth;
-            to_mailbox = true;
-        }
-    }
-    if (!to_mailbox) return;
-    ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
-    for (int s = 0; s < 2; ++s)
-        if (index[s] - base >= kWarpWidth) Mailbox(a.left[index[s]]).store(kid[s].node, ::cuda::memory_order_relaxed);
+// Pre-order from root paths, for any tree. A final node's index, reference offset and depth are sums over
+// the edges of its path to the root: an edge from a left child adds 1 to the index, from a right child 1 plus
+// the final size of its left sibling to the index and the sibling's N to the offset, and each edge 1 to the
+// depth; a node is final when no edge of its path leaves a node Eq. 2 collapsed. edge_records() writes each
+// internal node's edge once, and every internal node then walks its own path (emit_by_paths): no node waits
+// for another, and the paths' shared upper edges stay in the caches. An intermediate leaf is emitted by its
+// parent, so only internal nodes need records.
+
+/// The edge from internal node u to its parent: the parent, and the index step (-1 where the parent is
+/// collapsed, so u and its subtree are no final nodes).
+struct EdgeRecords {
+    int2* up;                  ///< per internal node, in the tree's cost array (read only by the collapse plan)
+    std::int32_t* offset_step; ///< per internal node, in the leaves' part of the count array (a leaf's N is 1)
+};
+
+/// The index step and reference offset step of the edge from child c of a node whose left child is l.
+__device__ __forceinline__ int2 edge_steps(const TreeView& t, const std::int32_t* final_size, std::int32_t l,
+                                           std::int32_t c) {
+    if (c == l) return {1, 0};
+    return {1 + final_size_of(t, final_size, l), t.is_leaf(l) ? 1 : t.count[l]};
 }
 
-/// Backoff of a warp that found nothing to do, in ns (__nanosleep sleeps up to twice as long).
-constexpr unsigned kFirstSleep = 32, kLongestSleep = 512;
+/// The edge of every internal node but the root. A leaf's N is read as 1, never from the array that this
+/// overwrites.
+__global__ void edge_records(TreeView t, const std::int32_t* final_size, EdgeRecords e) {
+    const std::int32_t u = blockIdx.x * blockDim.x + threadIdx.x + 1;
+    if (u >= t.m - 1) return;
+    const std::int32_t p = t.parent[u];
+    const int2 step = edge_steps(t, final_size, t.left[p], u);
+    e.up[u] = {p, final_size[p] == 1 ? -1 : step.x};
+    e.offset_step[u] = step.y;
+}
 
-/// Emits the final nodes in pre-order. Each warp claims the next 32 indices from a counter, so indices are
-/// claimed in increasing order and only by warps already running. Its lanes, one index each, then go
-/// round a loop together until every lane is done: each round, lanes that hold their intermediate node
-/// hand their children theirs (the left child is i + 1, the right one follows the left's subtree), and
-/// lanes still waiting look in their shared slot and poll their mailbox (a relaxed load; the acquire fence
-/// only once the node is there). A parent has a smaller index than its children, so the smallest index
-/// claimed and not yet handed on always gets its node: from an earlier batch, released by a warp that has
-/// run past it, or from a lane of its own batch in an earlier round. This holds however many blocks are
-/// resident. A chain of nodes within one batch, such as a left spine, costs a round per node and no trip
-/// through global memory. The node's arrays, and a leaf's references, are written after the loop, off
-/// the chain that later batches wait on.
-__global__ void emit_tree(EmitArgs a) {
-    __shared__ Handoff block_slots[kBlockSize];
-    const std::int32_t lane = static_cast<std::int32_t>(threadIdx.x) % kWarpWidth;
-    Handoff* const shared_slot = block_slots + (static_cast<std::int32_t>(threadIdx.x) - lane);
+/// Final node i of intermediate node v, whose references begin at `start`: an internal node, or a leaf
+/// (emit_leaf) where Eq. 2 collapsed v or v is an intermediate leaf.
+__device__ void emit_node(const EmitArgs& a, std::int32_t i, std::int32_t v, std::int32_t start) {
+    a.box[i] = a.t.box[v];
+    a.prim_start[i] = start;
+    if (final_size_of(a.t, a.final_size, v) == 1) {
+        emit_leaf(a, i, v, start);
+        return;
+    }
+    a.left[i] = i + 1;
+    a.right[i] = i + 1 + final_size_of(a.t, a.final_size, a.t.left[v]);
+    a.prim_count[i] = 0;
+    if (a.freed) a.freed[i] = 0;
+}
+
+/// Thread u walks from internal node u to the root, summing its path's edges, and, if u is final, emits it
+/// and those of its children that are intermediate leaves. (For m = 1 the single thread emits the root leaf.)
+__global__ void emit_by_paths(EmitArgs a, EdgeRecords e) {
+    const std::int32_t u = blockIdx.x * blockDim.x + threadIdx.x;
+    const std::int32_t internal = a.t.m > 1 ? a.t.m - 1 : 1;
+    std::int32_t i = 0, start = 0, depth = 0;
+    bool final_node = u < internal;
+    for (std::int32_t x = u; final_node && x != 0;) {
+        const int2 up = e.up[x];
+        const std::int32_t offset = e.offset_step[x];
+        final_node = up.y > 0;
+        i += up.y;
+        start += offset;
+        ++depth;
+        x = up.x;
+    }
     std::int32_t deepest = 0;
-    for (;;) {
-        std::int32_t base = 0;
-        if (lane == 0) base = atomicAdd(a.next_index, kWarpWidth);
-        base = __shfl_sync(kFullMask, base, 0);
-        if (base >= a.num_final) break;
-        const std::int32_t i = base + lane;
-        shared_slot[lane].node = -1;
-        __syncwarp();
-
-        Handoff own{i == 0 ? 0 : -1, 0, 0};
-        bool done = i >= a.num_final;
-        std::int32_t right_child = -1;  // stays -1 for a final leaf
-        for (unsigned sleep_ns = 0;;) {
-            std::int32_t polled = -1;
-            if (!done && own.node < 0) polled = Mailbox(a.left[i]).load(::cuda::memory_order_relaxed);
-            const bool emits = !done && own.node >= 0;
-            if (emits) {
-                const std::int32_t v = own.node;
-                std::int32_t size = 1, l = 0, r = 0;
-                if (!a.t.is_leaf(v)) {
-                    size = a.final_size[v];
-                    l = a.t.left[v];
-                    r = a.t.right[v];
-                }
-                if (size > 1) {
-                    right_child = i + 1 + final_size_of(a.t, a.final_size, l);
-                    hand_over(a, shared_slot, base, {i + 1, right_child},
-                              {{l, own.start, own.depth + 1}, {r, own.start + a.t.count[l], own.depth + 1}});
-                }
-                done = true;
+    if (final_node) {
+        emit_node(a, i, u, start);
+        deepest = depth;
+        if (!a.t.is_leaf(u) && a.final_size[u] != 1) {
+            const std::int32_t l = a.t.left[u], r = a.t.right[u];
+            if (a.t.is_leaf(l)) emit_node(a, i + 1, l, start);
+            if (a.t.is_leaf(r)) {
+                const int2 step = edge_steps(a.t, a.final_size, l, r);
+                emit_node(a, i + step.x, r, start + step.y);
             }
-            __syncwarp();
-            bool took = false;
-            if (!done) {
-                if (polled >= 0) {
-                    ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
-                    own = {polled, a.prim_start[i], a.right[i]};
-                    took = true;
-                } else if (shared_slot[lane].node >= 0) {
-                    own = shared_slot[lane];
-                    took = true;
-                }
-            }
-            if (__ballot_sync(kFullMask, !done) == 0u) break;
-            __syncwarp();  // this round's reads of the slots come before the next round's writes
-            if (__any_sync(kFullMask, emits || took)) {
-                sleep_ns = 0;
-            } else {
-                sleep_ns = sleep_ns == 0 ? kFirstSleep : min(2 * sleep_ns, kLongestSleep);
-                __nanosleep(sleep_ns);
-            }
-        }
-
-        if (i < a.num_final) {
-            a.box[i] = a.t.box[own.node];
-            a.prim_start[i] = own.start;
-            deepest = max(deepest, own.depth);
-            if (right_child < 0) {
-                emit_leaf(a, i, own.node, own.start);
-            } else {
-                a.left[i] = i + 1;
-                a.right[i] = right_child;
-                a.prim_count[i] = 0;
-                if (a.freed) a.freed[i] = 0;
-            }
+            if (a.t.is_leaf(l) || a.t.is_leaf(r)) deepest = depth + 1;
         }
     }
     // Every internal node has a deeper leaf, so the deepest node is the depth (0 for a single leaf).
     deepest = __reduce_max_sync(kFullMask, deepest);
-    if (lane == 0) atomicMax(a.depth, deepest);
+    if (threadIdx.x % kWarpWidth == 0) atomicMax(a.depth, deepest);
 }
 
 // Pre-order from leaf ranges, for a tree numbered by them (the LBVH's: every node holds the leaves of a range
@@ -324,12 +284,6 @@ __global__ void compact_ranges(std::int32_t num_final, const std::int32_t* freed
         for (std::int32_t k = 0; k < prim_count[i]; ++k) prim_ids[new_start + k] = slots[old_start + k];
 }
 
-/// Blocks of emit_tree that fit on the device at once: more would only claim indices after these.
-unsigned resident_emit_blocks() {
-    static const unsigned blocks = resident_blocks(emit_tree, kBlockSize);
-    return blocks;
-}
-
 void sort_large_leaves(std::int32_t capacity, const LargeLeaves& large, std::int32_t m, DeviceBvh& out,
                        std::int32_t* slots, std::int32_t* freed) {
     cudaStream_t s = backend_stream();
@@ -360,6 +314,17 @@ std::int32_t* chain_starts(const DeviceTree& tree, const std::int32_t* final_siz
     check_launch("drop_covered_chains");
     exclusive_sum(chain, chain, t.m);
     return chain;
+}
+
+/// The edge records of every internal node (emit_by_paths), in the tree's costs and its leaves' counts.
+EdgeRecords path_edges(const DeviceTree& tree, const std::int32_t* final_size) {
+    const TreeView t = tree.view();
+    const EdgeRecords e{reinterpret_cast<int2*>(tree.cost.data()), tree.count.data() + (t.m - 1)};
+    if (t.m > 2) {
+        edge_records<<<blocks_for(t.m - 2), kBlockSize, 0, backend_stream()>>>(t, final_size, e);
+        check_launch("edge_records");
+    }
+    return e;
 }
 
 }  // namespace
@@ -398,11 +363,19 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
         large_bound = *reinterpret_cast<const std::int32_t*>(words);
         if (m > 1) num_final = *reinterpret_cast<const std::int32_t*>(words + 1);
     }
-    // A tree numbered by leaf ranges whose fit planned the collapse is emitted from its positions' chains;
-    // any other by handing nodes down in pre-order.
+    // A tree numbered by leaf ranges whose fit planned the collapse is emitted from its positions' chains
+    // (into the parents, reaching through the costs); any other from its root paths (edge records in the
+    // costs and the leaves' counts).
     const bool by_ranges = numbered_by_ranges && planned;
-    const std::int32_t* first = by_ranges ? chain_starts(tree, final_size) : nullptr;
-    tree.cost.reset();
+    const std::int32_t* first = nullptr;
+    EdgeRecords edges{};
+    if (by_ranges) {
+        first = chain_starts(tree, final_size);
+        tree.cost.reset();
+    } else {
+        edges = path_edges(tree, final_size);
+        tree.parent.reset();
+    }
 
     out.box = DeviceBuffer<Aabb>(num_final, "BVH boxes");
     out.left = DeviceBuffer<std::int32_t>(num_final, "BVH children");
@@ -423,22 +396,16 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
     const EmitArgs args{t, final_size, num_final, out.box.data(), out.left.data(), out.right.data(),
                         out.prim_start.data(), out.prim_count.data(), slots.data(), in_place, freed.data(), large,
-                        nullptr, out.trace.depth.data()};
+                        out.trace.depth.data()};
     if (by_ranges) {
         check(cudaMemcpyAsync(out.trace.depth.data(), planned + 1, sizeof(std::int32_t), cudaMemcpyDeviceToDevice, s),
               "tree depth");
         emit_chains<<<blocks_for(m), kBlockSize, 0, s>>>(args, first);
         check_launch("emit_chains");
     } else {
-        DeviceBuffer<std::int32_t> next_index(1, "emitted node counter");
-        check(cudaMemsetAsync(next_index.data(), 0, next_index.bytes(), s), "emitted node counter");
         check(cudaMemsetAsync(out.trace.depth.data(), 0, out.trace.depth.bytes(), s), "tree depth");
-        check(cudaMemsetAsync(out.left.data(), 0xff, out.left.bytes(), s), "BVH children");
-        EmitArgs handoff = args;
-        handoff.next_index = next_index.data();
-        const unsigned blocks = std::min(blocks_for(num_final), resident_emit_blocks());
-        emit_tree<<<blocks, kBlockSize, 0, s>>>(handoff);
-        check_launch("emit_tree");
+        emit_by_paths<<<blocks_for(m > 1 ? m - 1 : 1), kBlockSize, 0, s>>>(args, edges);
+        check_launch("emit_by_paths");
     }
     if (large_bound > 0) sort_large_leaves(large_bound, large, m, out, slots.data(), freed.data());
 

@@ -4,13 +4,10 @@
 //
 // No atomic counter decides a position. A bottom-up pass finds each node's final subtree size (for the LBVH
 // the fit does, with the final tree's depth). The LBVH's tree, numbered by leaf ranges, then gives every
-// final node its index from two scans over the leaf positions (see emit_chains). Any other tree is emitted
-// in pre-order by a persistent kernel whose warps claim node indices in increasing order from a counter (it
-// decides which thread writes a node, never where the node lands): the thread of final node i, once its
-// parent has handed it its intermediate node, reference offset and depth (through shared memory within a
-// warp, else through a mailbox), hands its children theirs (the left child is i + 1, the right one follows
-// the left's subtree), then writes the node. The deepest node gives the tree's depth, which the trace
-// copy's stack needs.
+// final node its index from two scans over the leaf positions (see emit_chains). In any other tree each
+// internal node sums the edges of its path to the root into its index, reference offset and depth (see
+// emit_by_paths), so that no node waits for its parent; the deepest node gives the tree's depth, which the
+// trace copy's stack needs.
 // A leaf's triangle ids are sorted and repeats of one triangle merged (§3.1; only pre-splitting makes
 // them), and with repeats the ranges are compacted by a scan of the freed slots.
 #pragma once
@@ -28,8 +25,9 @@ namespace trbvh::cuda {
 /// becomes the output's prim_ids. `planned`: when the fit has already decided the collapse (collapse_plan.cuh),
 /// its bound of large leaves and the final tree's depth, two ints in device memory; null to decide here.
 /// `after_first_sync` runs right after the first host synchronization (the input check waits for it).
-/// Frees the tree's costs and reuses its areas (and, for a planned tree numbered by ranges, its parents)
-/// once read, before the output is allocated. Leaves the tree's depth in out.trace.depth.
+/// Reuses the tree's areas, and either its parents and costs (a planned tree numbered by ranges; the costs
+/// are then freed) or its costs and its leaves' counts (the parents are then freed), once read, before the
+/// output is allocated. Leaves the tree's depth in out.trace.depth.
 void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool numbered_by_ranges,
                    const std::int32_t* planned, DeviceBvh& out, const std::function<void()>& after_first_sync);
 
