@@ -18,4 +18,10 @@ __device__ __forceinline__ bool second_arrival(std::uint32_t* arrivals, std::int
     return counter.fetch_add(1u, ::cuda::memory_order_acq_rel) != 0u;
 }
 
+/// The same for a counter in shared memory whose two walks run in one block: the order is the block's only.
+__device__ __forceinline__ bool second_arrival_in_block(std::uint32_t* arrivals) {
+    ::cuda::atomic_ref<std::uint32_t, ::cuda::thread_scope_block> counter(*arrivals);
+    return counter.fetch_add(1u, ::cuda::memory_order_acq_rel) != 0u;
+}
+
 }  // namespace trbvh::cuda

@@ -20,6 +20,7 @@ __global__ void hierarchy_kernel(const std::uint64_t* codes, const std::int32_t*
     const KarrasNode node = karras_internal_node(codes, t.m, i);
     t.left[i] = node.left;
     t.right[i] = node.right;
+    t.count[i] = node.count;
     t.parent[node.left] = i;
     t.parent[node.right] = i;
 }

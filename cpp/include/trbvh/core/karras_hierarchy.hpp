@@ -12,6 +12,7 @@ namespace trbvh {
 struct KarrasNode {
     int left;   ///< node id of the left child
     int right;  ///< node id of the right child
+    int count;  ///< the keys of its range, last − first + 1: N(n) of its subtree
 };
 
 /// The most keys the functions below take: every index they form, i + 2^k·d with 2^k <= 2^30, fits an int32.
@@ -57,6 +58,7 @@ TRBVH_HD KarrasNode karras_internal_node(const std::uint64_t* keys, std::int32_t
     KarrasNode node;
     node.left = first == split ? leaf_base + split : split;
     node.right = last == split + 1 ? leaf_base + split + 1 : split + 1;
+    node.count = last - first + 1;
     return node;
 }
 
