@@ -1,5 +1,7 @@
 #include <cub/device/device_segmented_sort.cuh>
 
+#include <cstdint>
+
 #include "bottom_up_walk.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
@@ -59,6 +61,58 @@ __device__ void gather(const TreeView& t, std::int32_t v, std::int32_t n, std::i
     for (std::int32_t k = 0; k < n; ++k) ids[k] = t.leaf_prim[ids[k] - (t.m - 1)];
 }
 
+/// Leaves of up to this many references are gathered and sorted in registers, with every index known at
+/// compile time: a thread's array indexed at run time lives in local memory, which a warp's lanes, each at
+/// its own index, reach through scattered sectors.
+constexpr int kRegisterSortMax = 8;
+
+/// The triangles of the n <= kRegisterSortMax references under intermediate node v in ids[0, n), in no
+/// particular order, INT32_MAX after them. A frontier of subtrees, the root first: each pass replaces every
+/// internal one by its left child and appends its right child, its loads issued together (one pass per level
+/// of the subtree). The frontier never holds more subtrees than v has leaves.
+__device__ void gather_in_registers(const TreeView& t, std::int32_t v, std::int32_t n,
+                                    std::int32_t (&ids)[kRegisterSortMax]) {
+#pragma unroll
+    for (int k = 0; k < kRegisterSortMax; ++k) ids[k] = v;
+    for (std::int32_t size = 1; size < n;) {
+        std::int32_t left[kRegisterSortMax], right[kRegisterSortMax];
+        bool split[kRegisterSortMax];
+#pragma unroll
+        for (int k = 0; k < kRegisterSortMax; ++k) {
+            split[k] = k < size && !t.is_leaf(ids[k]);
+            if (split[k]) {
+                left[k] = t.left[ids[k]];
+                right[k] = t.right[ids[k]];
+            }
+        }
+        const std::int32_t before = size;
+#pragma unroll
+        for (int k = 0; k < kRegisterSortMax; ++k) {
+            if (k >= before || !split[k]) continue;
+            ids[k] = left[k];
+#pragma unroll
+            for (int q = k + 1; q < kRegisterSortMax; ++q)
+                if (q == size) ids[q] = right[k];
+            ++size;
+        }
+    }
+#pragma unroll
+    for (int k = 0; k < kRegisterSortMax; ++k) ids[k] = k < n ? t.leaf_prim[ids[k] - (t.m - 1)] : INT32_MAX;
+}
+
+/// Sorts the ids by odd–even transposition, every compare and exchange at fixed places.
+__device__ void sort_in_registers(std::int32_t (&ids)[kRegisterSortMax]) {
+#pragma unroll
+    for (int round = 0; round < kRegisterSortMax; ++round) {
+#pragma unroll
+        for (int k = round % 2; k + 1 < kRegisterSortMax; k += 2) {
+            const std::int32_t lo = min(ids[k], ids[k + 1]), hi = max(ids[k], ids[k + 1]);
+            ids[k] = lo;
+            ids[k + 1] = hi;
+        }
+    }
+}
+
 struct LargeLeaves {
     std::int32_t* count;
     std::int32_t* node;   ///< final node of each large leaf
@@ -100,13 +154,29 @@ __device__ void emit_leaf(const EmitArgs& a, std::int32_t i, std::int32_t v, std
         if (a.freed) a.freed[i] = 0;
         return;
     }
-    std::int32_t buf[kThreadSortMax];
-    if (a.in_place)
-        for (std::int32_t k = 0; k < n; ++k) buf[k] = out[k];
-    else
-        gather(a.t, v, n, buf);
-    insertion_sort(buf, n);
-    const std::int32_t unique = copy_unique(buf, n, out);
+    std::int32_t unique;
+    if (n <= kRegisterSortMax) {
+        std::int32_t ids[kRegisterSortMax];
+        if (a.in_place) {
+#pragma unroll
+            for (int k = 0; k < kRegisterSortMax; ++k) ids[k] = k < n ? out[k] : INT32_MAX;
+        } else {
+            gather_in_registers(a.t, v, n, ids);
+        }
+        sort_in_registers(ids);
+        unique = 0;
+#pragma unroll
+        for (int k = 0; k < kRegisterSortMax; ++k)
+            if (k < n && (k == 0 || ids[k] != ids[k - 1])) out[unique++] = ids[k];
+    } else {
+        std::int32_t buf[kThreadSortMax];
+        if (a.in_place)
+            for (std::int32_t k = 0; k < n; ++k) buf[k] = out[k];
+        else
+            gather(a.t, v, n, buf);
+        insertion_sort(buf, n);
+        unique = copy_unique(buf, n, out);
+    }
     a.prim_count[i] = unique;
     if (a.freed) a.freed[i] = n - unique;
 }
