@@ -2,7 +2,6 @@
 
 #include <cstdint>
 
-#include "bottom_up_walk.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
 #include "cuda_warp.cuh"
@@ -18,8 +17,12 @@ namespace {
 
 /// Bottom-up: the collapse decision of every internal node (collapse_plan.cuh), once the tree and its C(n)
 /// are final. Thread k walks up from leaf k carrying the C(n) and final size of the node it comes from; a
-/// parent's children, parent, N and area are read before its counter, only the sibling's size after it.
-__global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
+/// parent's children, parent, N, area and costs, final before the kernel, are read before the arrival. The
+/// only value one walk hands the other is a final size, and it travels in the arrival itself: each node's
+/// mailbox (0 until a walk arrives; a final size is at least 1) takes the arriving child's size by an
+/// exchange, which gives the second walk its sibling's. Nothing else is shared, so the exchange needs no
+/// memory order, and no fence waits for a walk's earlier writes.
+__global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* mailbox, CollapsePlan plan) {
     const std::int32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= t.m) return;
     std::int32_t node = t.m - 1 + k, size = 1;
@@ -28,10 +31,9 @@ __global__ void collapse_plan(TreeView t, SahParams sah, std::uint32_t* arrivals
         const std::int32_t l = t.left[p], r = t.right[p], up = t.parent[p], count = t.count[p];
         const float area = t.area[p], own_cost = t.cost[p];
         const bool from_left = l == node;
-        const std::int32_t sibling = from_left ? r : l;
-        const float sibling_cost = t.cost[sibling];
-        if (!second_arrival(arrivals, p)) return;
-        const std::int32_t sibling_size = final_size_of(t, plan.final_size, sibling);
+        const float sibling_cost = t.cost[from_left ? r : l];
+        const auto sibling_size = static_cast<std::int32_t>(atomicExch(mailbox + p, static_cast<std::uint32_t>(size)));
+        if (sibling_size == 0) return;
         const bool as_leaf = from_left ? prefers_leaf(sah, area, count, cost, sibling_cost)
                                        : prefers_leaf(sah, area, count, sibling_cost, cost);
         size = as_leaf ? 1 : 1 + size + sibling_size;  // final sizes add up in either order
@@ -414,7 +416,7 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     auto* final_size = reinterpret_cast<std::int32_t*>(tree.area.data());
     std::int32_t num_final = 1, large_bound = 0;
     {
-        DeviceBuffer<std::int32_t> counters(planned ? 0 : m, "collapse counters");  // bound, arrivals
+        DeviceBuffer<std::int32_t> counters(planned ? 0 : m, "collapse counters");  // bound, mailboxes
         if (!planned) {
             check(cudaMemsetAsync(counters.data(), 0, counters.bytes(), s), "collapse counters");
             collapse_plan<<<blocks_for(m), kBlockSize, 0, s>>>(
