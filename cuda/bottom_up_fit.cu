@@ -1,5 +1,6 @@
 #include "bottom_up_fit.cuh"
 #include "bottom_up_walk.cuh"
+#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
@@ -37,7 +38,7 @@ __global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm) fit_kernel(TreeVi
     const std::int32_t k = first_leaf + static_cast<std::int32_t>(threadIdx.x);
     if (k >= t.m) return;
     std::int32_t node = t.m - 1 + k, lo = k, hi = k;
-    Aabb box = t.box[node];
+    Aabb box = load_box(t.box + node);
     std::int32_t final_size = 1, height = 0;
     float cost = collapsed_cost(sah, box.half_area(), 1);
     t.count[node] = 1;
@@ -66,7 +67,7 @@ __global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm) fit_kernel(TreeVi
         float sibling_cost;
         std::int32_t sibling_size = 1, sibling_height = 0;
         if (t.is_leaf(sibling)) {
-            sibling_box = t.box[sibling];
+            sibling_box = load_box(t.box + sibling);
             sibling_cost = collapsed_cost(sah, sibling_box.half_area(), 1);
         } else if (in_block) {
             sibling_box = shared_box[sibling - first_leaf];
@@ -76,7 +77,7 @@ __global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm) fit_kernel(TreeVi
                 sibling_height = shared_height[sibling - first_leaf];
             }
         } else {
-            sibling_box = t.box[sibling];
+            sibling_box = load_box(t.box + sibling);
             sibling_cost = t.cost[sibling];
             if (kPlan) {
                 sibling_size = plan.final_size[sibling];
@@ -89,7 +90,7 @@ __global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm) fit_kernel(TreeVi
         const SubtreeCost choice = from_left ? subtree_choice(sah, area, count, cost, sibling_cost)
                                              : subtree_choice(sah, area, count, sibling_cost, cost);
         cost = choice.cost;
-        t.box[p] = box;
+        store_box(t.box + p, box);
         t.cost[p] = cost;
         if (kPlan) {  // the collapse decision (collapse_plan.cuh), in the area's place
             final_size = choice.as_leaf ? 1 : 1 + final_size + sibling_size;

@@ -1,3 +1,4 @@
+#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "lbvh_hierarchy.cuh"
@@ -13,7 +14,7 @@ __global__ void hierarchy_kernel(const std::uint64_t* codes, const std::int32_t*
     const std::int32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     if (i >= t.m) return;
     const std::int32_t ref = order[i];
-    t.box[t.m - 1 + i] = ref_box[ref];
+    store_box(t.box + (t.m - 1 + i), load_box(ref_box + ref));
     t.leaf_prim[i] = ref_prim[ref];
     if (i == 0) t.parent[0] = -1;
     if (i >= t.m - 1) return;

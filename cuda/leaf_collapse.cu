@@ -2,6 +2,7 @@
 
 #include <cstdint>
 
+#include "box_memory.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
 #include "cuda_warp.cuh"
@@ -219,7 +220,7 @@ __global__ void edge_records(TreeView t, const std::int32_t* final_size, EdgeRec
 /// Final node i of intermediate node v, whose references begin at `start`: an internal node, or a leaf
 /// (emit_leaf) where Eq. 2 collapsed v or v is an intermediate leaf.
 __device__ void emit_node(const EmitArgs& a, std::int32_t i, std::int32_t v, std::int32_t start) {
-    a.box[i] = a.t.box[v];
+    store_box(a.box + i, load_box(a.t.box + v));
     a.prim_start[i] = start;
     if (final_size_of(a.t, a.final_size, v) == 1) {
         emit_leaf(a, i, v, start);
@@ -315,7 +316,7 @@ __global__ void emit_chains(EmitArgs a, const std::int32_t* first) {
     std::int32_t i = first[p];
     if ((p + 1 < a.t.m ? first[p + 1] : a.num_final) == i) return;
     for (std::int32_t x = chain_top(a.t, p);; ++i) {
-        a.box[i] = a.t.box[x];
+        store_box(a.box + i, load_box(a.t.box + x));
         a.prim_start[i] = p;
         if (final_size_of(a.t, a.final_size, x) == 1) {
             emit_leaf(a, i, x, p);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
 #include "device_trace.hpp"
@@ -80,7 +81,7 @@ __global__ void fill_nodes(const Aabb* box, const std::int32_t* left, const std:
     for (int s = 0; s < 2; ++s) {
         const std::int32_t c = kids[s];
         const bool leaf = left[c] < 0;
-        set_child_box(node, s, box[c]);
+        set_child_box(node, s, load_box(box + c));
         node.child[s] = leaf ? prim_start[c] : index[c];
         node.count[s] = leaf ? prim_count[c] : 0;
     }

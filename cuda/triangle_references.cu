@@ -1,3 +1,4 @@
+#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "stream.hpp"
@@ -13,7 +14,7 @@ __global__ void triangle_boxes(UncheckedMesh mesh, std::int64_t num_faces, Aabb*
     if (f >= num_faces) return;
     Vec3 a, b, c;
     mesh.triangle(f, a, b, c);
-    box[f] = triangle_box(a, b, c);
+    store_box(box + f, triangle_box(a, b, c));
     prim[f] = static_cast<std::int32_t>(f);
 }
 
