@@ -1,6 +1,5 @@
 #include "bottom_up_fit.cuh"
 #include "bottom_up_walk.cuh"
-#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "stream.hpp"

@@ -2,7 +2,6 @@
 
 #include <cstdint>
 
-#include "box_memory.cuh"
 #include "collapse_plan.cuh"
 #include "cuda_check.hpp"
 #include "cuda_warp.cuh"

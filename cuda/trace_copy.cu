@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <vector>
 
-#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
 #include "device_trace.hpp"

@@ -1,4 +1,3 @@
-#include "box_memory.cuh"
 #include "cuda_check.hpp"
 #include "launch.cuh"
 #include "stream.hpp"

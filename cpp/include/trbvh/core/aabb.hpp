@@ -46,4 +46,30 @@ TRBVH_HD Aabb merge(const Aabb& a, const Aabb& b) { return {vmin(a.lo, b.lo), vm
 
 TRBVH_HD Aabb triangle_box(Vec3 a, Vec3 b, Vec3 c) { return {vmin(vmin(a, b), c), vmax(vmax(a, b), c)}; }
 
+/// Box *p of an array of boxes, read or written. On a GPU as three 8-byte words, not six 4-byte ones: an Aabb
+/// has the alignment of a float, so the compiler moves it a float at a time, but every array of boxes on the
+/// device starts 8-byte aligned (the pool allocates on 256-byte boundaries, and a tree's nodes begin one box
+/// into theirs), so each box is. Half the instructions, and a warp's store of 32 consecutive boxes touches
+/// each sector 3 times, not 6.
+TRBVH_HD Aabb load_box(const Aabb* p) {
+#if defined(__CUDA_ARCH__)
+    const float2* w = reinterpret_cast<const float2*>(p);
+    const float2 a = w[0], b = w[1], c = w[2];
+    return {{a.x, a.y, b.x}, {b.y, c.x, c.y}};
+#else
+    return *p;
+#endif
+}
+
+TRBVH_HD void store_box(Aabb* p, const Aabb& box) {
+#if defined(__CUDA_ARCH__)
+    float2* w = reinterpret_cast<float2*>(p);
+    w[0] = make_float2(box.lo.x, box.lo.y);
+    w[1] = make_float2(box.lo.z, box.hi.x);
+    w[2] = make_float2(box.hi.y, box.hi.z);
+#else
+    *p = box;
+#endif
+}
+
 }  // namespace trbvh

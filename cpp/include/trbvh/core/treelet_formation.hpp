@@ -83,7 +83,7 @@ struct TreeletLeafRead {
 TRBVH_HD TreeletLeafRead read_treelet_leaf(const TreeArrays& tree, std::int32_t node) {
     const bool internal = !tree.is_leaf(node);
     return {internal ? tree.left[node] : node, internal ? tree.right[node] : node, expansion_key(tree, node),
-            tree.box[node], tree.cost[node], tree.count[node]};
+            load_box(tree.box + node), tree.cost[node], tree.count[node]};
 }
 
 /// What a treelet's formation and restructuring need of its root, which the GPU's bottom-up walk already

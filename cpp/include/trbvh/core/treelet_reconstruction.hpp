@@ -111,7 +111,7 @@ TRBVH_HD void reconstruct_treelet(Warp& w, const TreeArrays& tree,
         tree.right[v] = right[lane];
         tree.parent[left[lane]] = v;
         tree.parent[right[lane]] = v;
-        tree.box[v] = box;
+        store_box(tree.box + v, box);
         tree.area[v] = box.half_area();
         tree.count[v] = sc.count[subset[lane]];
         tree.cost[v] = sc.cost[subset[lane]];
