@@ -8,6 +8,9 @@ namespace trbvh::cuda {
 
 namespace {
 
+/// Blocks per SM the fit is compiled for: all 2048 threads, so that as many walks wait on memory at once.
+constexpr int kFitBlocksPerSm = 8;
+
 /// Thread k walks up from leaf k carrying the box, C (and with `kPlan` the final size and height) of the
 /// node it comes from, and the node's range of leaves, so that at a parent it reads only the sibling's, once
 /// the parent's counter lets it in; the parent's children, parent and N(n) (which the hierarchy wrote), which
@@ -19,12 +22,9 @@ namespace {
 /// box (its C is computed again, as its own walk did). A global counter is spent once its second walk has
 /// passed: with `kPlan` it keeps its node's height in the final tree (as does every node's entry) for the walk
 /// that visits the parent.
-/// Blocks per SM the fit is compiled for: all 2048 threads, so that as many walks wait on memory at once.
-constexpr int kFitBlocksPerSm = 8;
-
 template <bool kPlan>
-__global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm) fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals,
-                                                         CollapsePlan plan) {
+__global__ void __launch_bounds__(kBlockSize, kFitBlocksPerSm)
+    fit_kernel(TreeView t, SahParams sah, std::uint32_t* arrivals, CollapsePlan plan) {
     // Indexed by node id minus the block's first leaf: a node of the block's leaves is one end of its range.
     __shared__ Aabb shared_box[kBlockSize];
     __shared__ float shared_cost[kBlockSize];
