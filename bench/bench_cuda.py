@@ -5,8 +5,9 @@ for LBVH, TRBVH (n = 7, 3 rounds, γ = 7 doubled) and TRBVH with 30% pre-splits,
 arrays), as in a renderer.
 
 Stage times are medians over --repeats builds (at least 10) after --warmup builds; "events" is the GPU time from
-the first stage's start to the end of the trace copy (the arrays ray queries read, the last stage), "wall" the
-host time of the whole trbvh.build() call.
+the first stage's start to the end of the last (the copy of the mesh the BVH keeps for its trace copy), "wall" the
+host time of the whole trbvh.build() call. The trace copy (the arrays ray queries read) is made at a BVH's first
+ray query, as on the CPU; its GPU time, the median over the same builds, has a column of its own.
 Peak memory is the backend pool's high-water mark during a build, output included; "working" leaves out the
 radix sort's temporaries (its second key/value buffers and CUB's scratch) and the output BVH, as §6 of the paper
 counts memory (the intermediate tree and what the build needs beside it).
@@ -25,7 +26,7 @@ import trbvh
 from common import load, table, write_report
 
 STAGES = ["validate", "references", "presplit", "morton", "sort", "hierarchy", "fit", "optimize", "collapse",
-          "trace_copy"]
+          "mesh_copy"]
 TITLE = "CUDA backend: build time per stage and memory"
 CONFIGS = [("lbvh", dict(builder="lbvh")),
            ("trbvh", dict(builder="trbvh", treelet_size=7, rounds=3, gamma=7, gamma_growth=2)),
@@ -45,16 +46,18 @@ def tiled(mesh: trbvh.Mesh, tiles: int) -> trbvh.Mesh:
 def measure(vertices, faces, config: dict, repeats: int, warmup: int):
     for _ in range(warmup):
         trbvh.build(vertices, faces, device="cuda", **config)
-    walls, runs, bvh = [], [], None
+    walls, runs, trace_copies, bvh = [], [], [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
         bvh = trbvh.build(vertices, faces, device="cuda", **config)
         walls.append((time.perf_counter() - t0) * 1e3)
         runs.append(dict(bvh._native.stage_ms))
+        bvh._native.trace  # the trace copy, as the first ray query makes it
+        trace_copies.append(bvh._native.trace_copy_ms)
     stages = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in STAGES}
     events = statistics.median(sum(r.values()) for r in runs)
     spread = (min(walls), max(walls))
-    return stages, events, statistics.median(walls), spread, bvh
+    return stages, events, statistics.median(walls), spread, statistics.median(trace_copies), bvh
 
 
 def card_name() -> str:
@@ -106,7 +109,8 @@ def summary(args, summary_rows, stage_rows, round_rows, split_rows) -> str:
             f"sm_{trbvh.build_info().get('cuda_architectures')}). Median of {args.repeats} builds after "
             f"{args.warmup} warm-ups; inputs already in device memory.\n\n"
             + table(["scene", "triangles", "builder", "wall ms (min–max)", "events ms", "Mtris/s (wall)",
-                     "Mtris/s (events)", "peak MiB", "peak B/tri", "working B/tri", "SAH", "references"],
+                     "Mtris/s (events)", "peak MiB", "peak B/tri", "working B/tri", "SAH", "references",
+                     "trace copy ms (first query)"],
                     summary_rows)
             + "\n\nGPU ms per stage (CUDA events, median):\n\n"
             + table(["scene", "builder"] + STAGES + ["events total"], stage_rows)
@@ -139,7 +143,7 @@ def main() -> None:
         m = mesh.num_triangles
         dv, df = cupy.asarray(mesh.vertices), cupy.asarray(mesh.faces)
         for label, config in CONFIGS:
-            stages, events, wall, spread, bvh = measure(dv, df, config, args.repeats, args.warmup)
+            stages, events, wall, spread, trace_copy, bvh = measure(dv, df, config, args.repeats, args.warmup)
             native = bvh._native
             stage_rows.append([name, label] + [f"{stages[s]:.3f}" if stages[s] else "–" for s in STAGES]
                               + [f"{events:.3f}"])
@@ -147,7 +151,8 @@ def main() -> None:
                 name, f"{m:,}", label, f"{wall:.3f} ({spread[0]:.3f}–{spread[1]:.3f})", f"{events:.3f}",
                 f"{m / wall / 1e3:.0f}", f"{m / events / 1e3:.0f}",
                 f"{native.peak_device_bytes / 2**20:.0f}", f"{native.peak_device_bytes / m:.0f}",
-                f"{native.peak_working_bytes / m:.0f}", f"{bvh.sah_cost():.2f}", f"{bvh.stats['references']:,}"])
+                f"{native.peak_working_bytes / m:.0f}", f"{bvh.sah_cost():.2f}", f"{bvh.stats['references']:,}",
+                f"{trace_copy:.3f}"])
             print(summary_rows[-1], flush=True)
         del dv, df
         cupy.get_default_memory_pool().free_all_blocks()
@@ -166,7 +171,7 @@ def main() -> None:
                           ("3 rounds, γ = 4096 (top only)", dict(rounds=3, gamma=4096)),
                           ("3 rounds, n = 5", dict(rounds=3, treelet_size=5, gamma=7)),
                           ("3 rounds, n = 8", dict(rounds=3, treelet_size=8, gamma=8))]:
-        stages, events, wall, _, bvh = measure(dv, df, dict(builder="trbvh", **config), args.repeats, args.warmup)
+        stages, events, wall, _, _, bvh = measure(dv, df, dict(builder="trbvh", **config), args.repeats, args.warmup)
         round_rows.append([label, f"{stages['optimize']:.3f}", f"{wall:.3f}", f"{bvh.sah_cost():.2f}"])
         print(round_rows[-1], flush=True)
     del dv, df

@@ -8,7 +8,8 @@ generated (origins uniform by area, so consecutive rays share nothing). Each fig
 events around the kernel) of --repeats launches after --warmup. Every BVH is traced by the same kernel, each built
 on the CPU and uploaded (LBVH's and TRBVH's, with and without §5 pre-splitting, equal their GPU builds array for
 array, which is checked here by SAH). Build: LBVH's and TRBVH's end-to-end GPU time (CUDA events, median of 5 after
-a warm-up, inputs on the GPU), SweepSAH's and SBVH's wall time on all CPU cores. Steps: mean nodes and leaves
+a warm-up, inputs on the GPU, the trace copy that their first query makes included), SweepSAH's and SBVH's wall time
+on all CPU cores. Steps: mean nodes and leaves
 visited per ray.
 
 Usage: python bench/bench_gpu_trace.py [--rays 4194304] [--repeats 10] [--warmup 3] [--scenes bunny sponza ...]
@@ -53,11 +54,14 @@ def trace_ms(bvh, o, d, repeats: int, warmup: int) -> float:
 
 
 def build(mesh, dv, df, config: dict, device: str):
-    """The BVH and its build time in ms (GPU: CUDA events, median of 5 after a warm-up; CPU: one wall time)."""
+    """The BVH and its build time in ms (GPU: CUDA events, median of 5 after a warm-up, the trace copy that the
+    first query makes included; CPU: one wall time)."""
     if device == "cuda":
         trbvh.build(dv, df, device="cuda", **config)
         runs = [trbvh.build(dv, df, device="cuda", **config) for _ in range(5)]
-        return runs[-1], statistics.median(sum(b.stats["times_ms"].values()) for b in runs)
+        for b in runs:
+            _cuda_trace.trace_of(b)
+        return runs[-1], statistics.median(sum(b.stats["times_ms"].values()) + b.stats["trace_copy_ms"] for b in runs)
     t0 = time.perf_counter()
     bvh = trbvh.build(mesh.vertices, mesh.faces, **config)
     return bvh, (time.perf_counter() - t0) * 1e3

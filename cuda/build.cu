@@ -1,7 +1,8 @@
 // The CUDA build pipeline (paper Fig. 3); every stage runs on the backend's stream and is timed by CUDA
 // events. Host synchronization happens only where a size decides an allocation: in the pre-split (D, which
 // sizes the references, and the split tasks a full pool left over) and in the leaf collapse (the final node
-// and reference counts); the input check's verdict is read at the first of them.
+// and reference counts); the input check's verdict is read at the first of them. The trace copy is made at
+// the first ray query, from the mesh the build keeps (trace_copy.cuh).
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,12 @@ namespace trbvh::cuda {
 
 namespace {
 
+/// A host mesh's device copy, made by the build itself.
+struct UploadedMesh {
+    DeviceBuffer<float> vertices;
+    DeviceBuffer<std::uint32_t> faces;
+};
+
 void require_gpu_builder(Builder b) {
     if (b == Builder::Lbvh || b == Builder::Trbvh) return;
     throw std::invalid_argument(std::string("builder: '") + builder_name(b) +
@@ -48,8 +55,10 @@ public:
     /// Before the collapse allocates the output.
     void collapse_begins() { take_peak(0); }
     void finish(DeviceBvh& out) {
+        const LazyDeviceTrace& kept = *out.lazy_trace;
         const std::size_t output = out.num_nodes * (sizeof(Aabb) + 4 * sizeof(std::int32_t)) +
-                                   out.num_references * sizeof(std::int32_t) + out.trace.bytes();
+                                   out.num_references * sizeof(std::int32_t) + kept.vertices.bytes() +
+                                   kept.faces.bytes() + kept.trace.bytes();
         take_peak(output);
         out.peak_device_bytes = std::max(peak_, start_) - start_;
         out.peak_working_bytes = std::max(working_, start_) - start_;
@@ -103,10 +112,9 @@ DeviceTree build_lbvh_tree(DeviceReferences& refs, const BuildConfig& config, St
     return tree;
 }
 
-}  // namespace
-
-DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
-    config.validate();
+/// The build from a mesh in device memory. The trace copy's mesh (LazyDeviceTrace) is `uploaded` when the
+/// build made the device arrays itself, else a copy of the caller's.
+DeviceBvh build_on_device(const DeviceMeshView& mesh, const BuildConfig& config, UploadedMesh* uploaded) {
     require_gpu_builder(config.builder);
     if (mesh.producer_stream != 0) wait_for_stream(mesh.producer_stream);
 
@@ -149,26 +157,43 @@ DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
                       raise_if_bad_input);
         timer.lap("collapse");
     }
-    make_trace_copy(out, mesh);
-    timer.lap("trace_copy");
+    // The trace copy waits for the first ray query (DeviceBvh::trace()), as a CPU build's does.
+    if (uploaded) {
+        out.lazy_trace->vertices = std::move(uploaded->vertices);
+        out.lazy_trace->faces = std::move(uploaded->faces);
+        out.lazy_trace->num_vertices = mesh.num_vertices;
+    } else {
+        keep_mesh_for_trace(out, mesh);
+    }
+    timer.lap("mesh_copy");
     timer.collect(out.stage_ms);
     memory.finish(out);
     return out;
 }
 
+}  // namespace
+
+DeviceBvh build(const DeviceMeshView& mesh, const BuildConfig& config) {
+    config.validate();
+    return build_on_device(mesh, config, nullptr);
+}
+
 DeviceBvh build(const MeshView& mesh, const BuildConfig& config) {
     config.validate();
     require_gpu_builder(config.builder);
-    DeviceBuffer<float> vertices(3 * mesh.num_vertices, "uploaded vertices");
-    DeviceBuffer<std::uint32_t> faces(3 * mesh.num_faces, "uploaded faces");
+    UploadedMesh uploaded{DeviceBuffer<float>(3 * mesh.num_vertices, "uploaded vertices"),
+                          DeviceBuffer<std::uint32_t>(3 * mesh.num_faces, "uploaded faces")};
     cudaStream_t s = backend_stream();
-    if (vertices.size())
-        check(cudaMemcpyAsync(vertices.data(), mesh.vertices, vertices.bytes(), cudaMemcpyHostToDevice, s),
+    if (uploaded.vertices.size())
+        check(cudaMemcpyAsync(uploaded.vertices.data(), mesh.vertices, uploaded.vertices.bytes(),
+                              cudaMemcpyHostToDevice, s),
               "uploading vertices");
-    if (faces.size())
-        check(cudaMemcpyAsync(faces.data(), mesh.faces, faces.bytes(), cudaMemcpyHostToDevice, s), "uploading faces");
-    DeviceMeshView view{vertices.data(), mesh.num_vertices, faces.data(), mesh.num_faces, mesh.signed_faces, 0};
-    return build(view, config);
+    if (uploaded.faces.size())
+        check(cudaMemcpyAsync(uploaded.faces.data(), mesh.faces, uploaded.faces.bytes(), cudaMemcpyHostToDevice, s),
+              "uploading faces");
+    const DeviceMeshView view{uploaded.vertices.data(), mesh.num_vertices, uploaded.faces.data(), mesh.num_faces,
+                              mesh.signed_faces, 0};
+    return build_on_device(view, config, &uploaded);
 }
 
 }  // namespace trbvh::cuda

@@ -1,12 +1,17 @@
-// The trace copy on the GPU (trace_copy.cuh) and the upload of a CPU build's (device_trace.hpp).
+// The trace copy on the GPU (trace_copy.cuh), made at a device build's first ray query, and the upload of a CPU
+// build's (device_trace.hpp).
 
 #include <algorithm>
+#include <map>
+#include <mutex>
+#include <string>
 #include <vector>
 
 #include "cuda_check.hpp"
 #include "device_scan.cuh"
 #include "device_trace.hpp"
 #include "launch.cuh"
+#include "stage_events.hpp"
 #include "stream.hpp"
 #include "trace_copy.cuh"
 
@@ -96,8 +101,7 @@ void upload(DeviceBuffer<T>& dst, const std::vector<T, A>& src, const char* what
 
 }  // namespace
 
-void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
-    DeviceTrace& out = bvh.trace;
+void make_trace_copy(const DeviceBvh& bvh, const DeviceMeshView& mesh, DeviceTrace& out) {
     const auto n = static_cast<std::int32_t>(bvh.num_nodes);
     out.prim_ids = bvh.prim_ids.data();
     cudaStream_t s = backend_stream();
@@ -123,6 +127,44 @@ void make_trace_copy(DeviceBvh& bvh, const DeviceMeshView& mesh) {
                                                     bvh.prim_start.data(), bvh.prim_count.data(), index.data(), n,
                                                     out.nodes.data());
     check_launch("fill_nodes");
+}
+
+void keep_mesh_for_trace(DeviceBvh& bvh, const DeviceMeshView& mesh) {
+    LazyDeviceTrace& lazy = *bvh.lazy_trace;
+    cudaStream_t s = backend_stream();
+    lazy.num_vertices = mesh.num_vertices;
+    lazy.vertices = DeviceBuffer<float>(3 * mesh.num_vertices, "kept vertices");
+    lazy.faces = DeviceBuffer<std::uint32_t>(3 * mesh.num_faces, "kept faces");
+    if (lazy.vertices.size())
+        check(cudaMemcpyAsync(lazy.vertices.data(), mesh.vertices, lazy.vertices.bytes(), cudaMemcpyDeviceToDevice, s),
+              "keeping the vertices");
+    if (lazy.faces.size())
+        check(cudaMemcpyAsync(lazy.faces.data(), mesh.faces, lazy.faces.bytes(), cudaMemcpyDeviceToDevice, s),
+              "keeping the faces");
+}
+
+const DeviceTrace& DeviceBvh::trace() const {
+    LazyDeviceTrace& lazy = *lazy_trace;
+    const std::lock_guard<std::mutex> hold(lazy.lock);
+    if (!lazy.made) {
+        const DeviceMeshView mesh{lazy.vertices.data(), lazy.num_vertices, lazy.faces.data(), lazy.faces.size() / 3,
+                                  false, 0};
+        StageEvents timer;
+        make_trace_copy(*this, mesh, lazy.trace);
+        timer.lap("trace_copy");
+        std::map<std::string, double> ms;
+        timer.collect(ms);
+        lazy.vertices.reset();
+        lazy.faces.reset();
+        lazy.ms = ms["trace_copy"];
+        lazy.made = true;
+    }
+    return lazy.trace;
+}
+
+double DeviceBvh::trace_copy_ms() const {
+    const std::lock_guard<std::mutex> hold(lazy_trace->lock);
+    return lazy_trace->ms;
 }
 
 DeviceTrace upload_trace(const Bvh& bvh) {

@@ -1,7 +1,8 @@
 """Ray queries on the GPU (cuda/device_trace.hpp): every ray gets the CPU traversal's answer (same triangle, t within
 1e-6 relative, same steps) for every builder's BVH on every shared scene, whether the BVH was built on the CPU and
 uploaded or built on the GPU and traced in place; GPU rays (CuPy, PyTorch, __cuda_array_interface__, DLPack) are
-read in place and give GPU hits; bad input is refused with a clear error."""
+read in place and give GPU hits; a device build makes its trace copy at its first query, from the mesh as it was at
+build time; bad input is refused with a clear error."""
 
 from __future__ import annotations
 
@@ -224,6 +225,50 @@ def test_a_device_built_bvh_keeps_the_geometry_it_was_built_from():
     expected = trbvh.build(v, f).intersect(o, d)
     dv[:] = 0
     assert_same_hits(bvh.intersect(o, d), expected, "after the input changed")
+
+
+def test_a_device_build_makes_its_trace_copy_at_the_first_query_and_times_it():
+    v, f = random_mesh(2000, seed=21)
+    for mesh in ((v, f), (cp.asarray(v), cp.asarray(f))):
+        bvh = trbvh.build(*mesh, device="cuda")
+        assert bvh.stats["trace_copy_ms"] is None
+        assert "trace_copy" not in bvh.stats["times_ms"] and "mesh_copy" in bvh.stats["times_ms"]
+        o, d = diffuse_rays(trbvh.Mesh(v, f), 5000, seed=2)
+        assert_same_hits(bvh.intersect(o, d), trbvh.build(v, f).intersect(o, d), "first query")
+        assert bvh.stats["trace_copy_ms"] >= 0
+
+
+def test_a_device_build_made_from_host_arrays_keeps_its_upload():
+    v, f = random_mesh(3000, seed=22)
+    o, d = diffuse_rays(trbvh.Mesh(v, f), 10_000, seed=3)
+    expected = trbvh.build(v, f).intersect(o, d)
+    bvh = trbvh.build(v, f, device="cuda")
+    v[:] = 0  # the host arrays change before the first query
+    f[:] = 0
+    assert_same_hits(bvh.intersect(o, d), expected, "after the host input changed")
+
+
+def test_first_gpu_query_from_several_threads_at_once():
+    import threading
+
+    v, f = random_mesh(4000, seed=23)
+    o, d = diffuse_rays(trbvh.Mesh(v, f), 20_000, seed=4)
+    expected = trbvh.build(v, f).intersect(o, d)
+    bvh = trbvh.build(cp.asarray(v), cp.asarray(f), device="cuda")
+    results = [None] * 4
+    start = threading.Barrier(len(results))
+
+    def query(i):
+        start.wait()
+        results[i] = bvh.intersect(o, d)
+
+    workers = [threading.Thread(target=query, args=(i,)) for i in range(len(results))]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    for r in results:
+        assert_same_hits(r, expected, "a first query among several")
 
 
 def test_bad_gpu_rays_are_refused_with_clear_errors():

@@ -122,8 +122,11 @@ void bind_cuda(py::module_& m) {
         .def_property_readonly("peak_device_bytes", [](const cuda::DeviceBvh& b) { return b.peak_device_bytes; })
         .def_property_readonly("peak_working_bytes", [](const cuda::DeviceBvh& b) { return b.peak_working_bytes; })
         .def_property_readonly(
-            "trace", [](const cuda::DeviceBvh& b) -> const cuda::DeviceTrace& { return b.trace; },
-            py::return_value_policy::reference_internal, "The trace copy the ray queries read (made by the build).")
+            "trace", [](const cuda::DeviceBvh& b) -> const cuda::DeviceTrace& { return b.trace(); },
+            py::return_value_policy::reference_internal,
+            "The trace copy the ray queries read (made at the first call, from the mesh the build kept).")
+        .def_property_readonly("trace_copy_ms", &cuda::DeviceBvh::trace_copy_ms,
+                               "GPU ms that making the trace copy took; negative until a ray query made it.")
         .def("to_numpy", &device_bvh_arrays);
 
     m.def(

@@ -202,13 +202,17 @@ _ONE_RAY = (np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
 
 
 def _build_config(mesh, config: Config, device: str, threads, trace_device: str):
-    """A build that ends ready to cast rays, as Table 3's build times do: where rays are traced on the CPU, one
-    query makes the trace copy that a CPU build leaves to the first query."""
+    """A build that ends ready to cast rays, as Table 3's build times do: the trace copy that a build leaves to
+    the first query is made, by one query where rays are traced on the CPU, and directly for a GPU build."""
     def run():
         bvh = build(mesh.vertices, mesh.faces, builder=config.builder, device=device,
                     split_budget=config.split_budget, threads=threads)
         if trace_device == "cpu":
             bvh.intersect(*_ONE_RAY, threads=threads)
+        elif device == "cuda":
+            from . import _cuda_trace
+
+            _cuda_trace.trace_of(bvh)
         return bvh
     return run
 

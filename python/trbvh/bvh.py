@@ -42,9 +42,10 @@ class Bvh:
 
         ``triangles`` counts those the BVH holds; ``skipped`` those left out as invalid (build(invalid="skip")).
 
-        ``times_ms`` holds the build's stages and ``total_ms`` their sum. A CPU build makes the trace copy (the
-        node and triangle layout ray queries read) on the first ray query instead: ``trace_copy_ms`` is the time
-        that took, None until then.
+        ``times_ms`` holds the build's stages and ``total_ms`` their sum. A build makes the trace copy (the node
+        and triangle layout ray queries read) on the first ray query instead, on the device the BVH lives on,
+        from the copy of the mesh it kept (stage ``mesh_copy``): ``trace_copy_ms`` is the time that took (wall
+        time on the CPU, CUDA events on the GPU), None until then.
 
         ``references`` counts prim_ids (repeats of one triangle in a leaf merged); ``split_references`` counts
         the references the builder partitioned, triangles plus pre-split pieces (split_budget, paper §5).
