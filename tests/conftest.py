@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +45,23 @@ def random_mesh(num_triangles: int, seed: int = 0, spread: float = 10.0, size: f
     vertices = corners.reshape(-1, 3).astype(np.float32)
     faces = np.arange(3 * num_triangles, dtype=np.int32).reshape(-1, 3)
     return vertices, faces
+
+
+def all_at_once(count: int, call) -> list:
+    """The results of call() on `count` threads released together by a barrier, in thread order."""
+    results = [None] * count
+    start = threading.Barrier(count)
+
+    def run(i):
+        start.wait()
+        results[i] = call()
+
+    workers = [threading.Thread(target=run, args=(i,)) for i in range(count)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    return results
 
 
 class HostPointer:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import trbvh
-from conftest import SCENE_FILES, HostPointer, load_scene, random_mesh
+from conftest import SCENE_FILES, HostPointer, all_at_once, load_scene, random_mesh
 from rays import nested_triangle_chain
 from trbvh.rays import diffuse_rays
 
@@ -249,25 +249,11 @@ def test_a_device_build_made_from_host_arrays_keeps_its_upload():
 
 
 def test_first_gpu_query_from_several_threads_at_once():
-    import threading
-
     v, f = random_mesh(4000, seed=23)
     o, d = diffuse_rays(trbvh.Mesh(v, f), 20_000, seed=4)
     expected = trbvh.build(v, f).intersect(o, d)
     bvh = trbvh.build(cp.asarray(v), cp.asarray(f), device="cuda")
-    results = [None] * 4
-    start = threading.Barrier(len(results))
-
-    def query(i):
-        start.wait()
-        results[i] = bvh.intersect(o, d)
-
-    workers = [threading.Thread(target=query, args=(i,)) for i in range(len(results))]
-    for w in workers:
-        w.start()
-    for w in workers:
-        w.join()
-    for r in results:
+    for r in all_at_once(4, lambda: bvh.intersect(o, d)):
         assert_same_hits(r, expected, "a first query among several")
 
 

@@ -3,12 +3,10 @@ build(), the first query made from several Python threads at once, an invalid tr
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 import trbvh
-from conftest import random_mesh
+from conftest import all_at_once, random_mesh
 from rays import box_rays, brute_force_closest, disagreements
 
 
@@ -41,19 +39,7 @@ def test_first_query_from_several_threads_at_once():
     origins, directions = box_rays(trbvh.Mesh(vertices, faces), 5000, seed=15)
     expected = trbvh.build(vertices, faces, builder="lbvh").intersect(origins, directions)
     bvh = trbvh.build(vertices, faces, builder="lbvh")
-    results = [None] * 6
-    start = threading.Barrier(len(results))
-
-    def query(i):
-        start.wait()
-        results[i] = bvh.intersect(origins, directions, threads=1)
-
-    workers = [threading.Thread(target=query, args=(i,)) for i in range(len(results))]
-    for w in workers:
-        w.start()
-    for w in workers:
-        w.join()
-    for r in results:
+    for r in all_at_once(6, lambda: bvh.intersect(origins, directions, threads=1)):
         np.testing.assert_array_equal(r.t, expected.t)
         np.testing.assert_array_equal(r.prim, expected.prim)
 
