@@ -9,8 +9,7 @@ events around the kernel) of --repeats launches after --warmup. Every BVH is tra
 on the CPU and uploaded (LBVH's and TRBVH's, with and without §5 pre-splitting, equal their GPU builds array for
 array, which is checked here by SAH). Build: LBVH's and TRBVH's end-to-end GPU time (CUDA events, median of 5 after
 a warm-up, inputs on the GPU, the trace copy that their first query makes included), SweepSAH's and SBVH's wall time
-on all CPU cores. Steps: mean nodes and leaves
-visited per ray.
+on all CPU cores. Steps: mean nodes and leaves visited per ray.
 
 Usage: python bench/bench_gpu_trace.py [--rays 4194304] [--repeats 10] [--warmup 3] [--scenes bunny sponza ...]
 Runs in about a minute on an H100 with 16 CPU cores (most of it SBVH builds and ray generation on the CPU).

@@ -455,7 +455,8 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     out.prim_start = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.prim_count = DeviceBuffer<std::int32_t>(num_final, "BVH reference ranges");
     out.num_nodes = static_cast<std::size_t>(num_final);
-    out.lazy_trace->trace.depth = DeviceBuffer<std::int32_t>(1, "tree depth");
+    DeviceBuffer<std::int32_t>& depth = out.lazy_trace->trace.depth;  // read by the trace copy's stack
+    depth = DeviceBuffer<std::int32_t>(1, "tree depth");
     // A tree numbered by leaf ranges: its leaves' triangles are sorted where they lie, and the tree's array
     // becomes the output's.
     const bool in_place = numbered_by_ranges;
@@ -468,14 +469,14 @@ void leaf_collapse(DeviceTree& tree, const SahParams& sah, bool may_repeat, bool
     check(cudaMemsetAsync(large_buf.data(), 0, large_buf.bytes(), s), "large leaves");
     const EmitArgs args{t, final_size, num_final, out.box.data(), out.left.data(), out.right.data(),
                         out.prim_start.data(), out.prim_count.data(), slots.data(), in_place, freed.data(), large,
-                        out.lazy_trace->trace.depth.data()};
+                        depth.data()};
     if (by_ranges) {
-        check(cudaMemcpyAsync(out.lazy_trace->trace.depth.data(), planned + 1, sizeof(std::int32_t), cudaMemcpyDeviceToDevice, s),
+        check(cudaMemcpyAsync(depth.data(), planned + 1, sizeof(std::int32_t), cudaMemcpyDeviceToDevice, s),
               "tree depth");
         emit_chains<<<blocks_for(m), kBlockSize, 0, s>>>(args, first);
         check_launch("emit_chains");
     } else {
-        check(cudaMemsetAsync(out.lazy_trace->trace.depth.data(), 0, out.lazy_trace->trace.depth.bytes(), s), "tree depth");
+        check(cudaMemsetAsync(depth.data(), 0, depth.bytes(), s), "tree depth");
         emit_by_paths<<<blocks_for(m > 1 ? m - 1 : 1), kBlockSize, 0, s>>>(args, edges);
         check_launch("emit_by_paths");
     }
